@@ -1,0 +1,181 @@
+"""Offline analysis of a recording: windows of four revolutions, HHT and FFT orders per channel.
+
+A recording is a dict of 1-D arrays named like the simulator's channels
+(``lateral_y_m``, ``lateral_z_m``, ``torsional_rad``, optionally ``time_s``,
+``shaft_angle_deg``, ...), plus the sample rate and the shaft speed.
+:func:`analyze_arrays` does the work; loaders turn a file into
+``(arrays, fs, f_rot)`` and are looked up by file suffix in :data:`LOADERS`
+(``.npz`` here; another module adds e.g. ``.mcap`` with :func:`register_loader`).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .hht import fft_spectrum, fft_window_for, hht, spectral_peaks
+from .hht._checks import check_positive_int, check_rate, check_signal
+
+__all__ = ["CHANNELS", "LOADERS", "register_loader", "load_recording", "load_npz", "window_summary",
+           "analyze_arrays"]
+
+#: channel -> (name in figures, unit)
+CHANNELS = {"lateral_y_m": ("vertical", "m"), "lateral_z_m": ("horizontal", "m"),
+            "torsional_rad": ("torsional", "rad")}
+
+Loader = Callable[[Path], tuple[dict, float, float]]
+LOADERS: dict[str, Loader] = {}
+
+
+def register_loader(suffix: str, loader: Loader) -> None:
+    """Use ``loader(path) -> (arrays, fs, f_rot)`` for files ending in ``suffix`` (e.g. ".mcap")."""
+    if not isinstance(suffix, str) or not suffix.startswith("."):
+        raise ValueError(f"suffix = {suffix!r} is invalid: allowed a file suffix such as '.mcap'")
+    LOADERS[suffix.lower()] = loader
+
+
+def load_recording(path) -> tuple[dict, float, float]:
+    """Load ``path`` with the loader registered for its suffix."""
+    p = Path(path)
+    loader = LOADERS.get(p.suffix.lower())
+    if loader is None:
+        raise ValueError(f"file = {str(p)!r} has an unsupported suffix {p.suffix!r}: allowed "
+                         + ", ".join(sorted(LOADERS)))
+    if not p.is_file():
+        raise ValueError(f"file = {str(p)!r} is invalid: allowed an existing file")
+    return loader(p)
+
+
+def _rates_from_arrays(arrays: dict) -> tuple[float, float]:
+    t = arrays.get("time_s")
+    ang = arrays.get("shaft_angle_deg")
+    if t is None or ang is None or np.size(t) < 2:
+        raise ValueError("recording has no sample_rate_hz / speed_hz and no time_s and shaft_angle_deg "
+                         "to derive them from: allowed a recording with either")
+    t = np.asarray(t, dtype=float)
+    ang = np.asarray(ang, dtype=float)
+    fs = 1.0 / float(np.median(np.diff(t)))
+    f_rot = (ang[-1] - ang[0]) / (t[-1] - t[0]) / 360.0
+    return check_rate(fs, "sample_rate_hz (from time_s)"), check_rate(f_rot, "speed_hz (from shaft_angle_deg)")
+
+
+def load_npz(path) -> tuple[dict, float, float]:
+    """A ``.npz`` of channel arrays; ``sample_rate_hz`` and ``speed_hz`` scalars if present,
+    else derived from ``time_s`` and ``shaft_angle_deg``."""
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: np.asarray(data[k]) for k in data.files}
+    scalars = {k: float(arrays.pop(k)) for k in ("sample_rate_hz", "speed_hz") if k in arrays
+               and np.ndim(arrays[k]) == 0}
+    if "sample_rate_hz" in scalars and "speed_hz" in scalars:
+        return (arrays, check_rate(scalars["sample_rate_hz"], "sample_rate_hz"),
+                check_rate(scalars["speed_hz"], "speed_hz"))
+    fs, f_rot = _rates_from_arrays(arrays)
+    return (arrays, check_rate(scalars.get("sample_rate_hz", fs), "sample_rate_hz"),
+            check_rate(scalars.get("speed_hz", f_rot), "speed_hz"))
+
+
+LOADERS[".npz"] = load_npz
+
+
+def _num(v: float, digits: int = 6):
+    v = float(v)
+    return None if not math.isfinite(v) else round(v, digits)
+
+
+def window_summary(x, fs: float, f_rot: float, result=None, **hht_options) -> dict:
+    """Per-IMF mean IF (Hz, f/fs, order) and energy share, and the FFT peaks, of one window."""
+    r = result if result is not None else hht(x, fs, **hht_options)
+    mf = r.mean_frequency
+    share = r.energy_share
+    imfs = [{"imf": i + 1, "mean_if_hz": _num(mf[i], 4), "mean_if_norm": _num(mf[i] / fs, 6),
+             "mean_if_order": _num(mf[i] / f_rot, 3), "energy_share": _num(share[i], 4)}
+            for i in range(r.n_imf)]
+    f, a = fft_spectrum(r.signal, fs, window=fft_window_for(r.signal.size, fs, f_rot))
+    peaks = spectral_peaks(f, a, f_rot)
+    return {"imfs": imfs,
+            "fft_orders": [p.as_dict() for p in peaks if p.synchronous],
+            "fft_other_peaks": [p.as_dict() for p in peaks if not p.synchronous],
+            "decision": None}
+
+
+def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, channels=None,
+                   revolutions: int = 4, figures: bool = True, figure_windows: int = 1,
+                   source: str | None = None, hht_options: dict | None = None) -> dict:
+    """Analyse a recording window by window (``revolutions`` revolutions each, not overlapping).
+
+    Parameters
+    ----------
+    arrays : dict of 1-D arrays
+        Channels (see :data:`CHANNELS`); ``shaft_angle_deg`` is used for the figures if present.
+    fs, f_rot : float
+        Sample rate and shaft speed, Hz.
+    out_dir : path, optional
+        Where the figures and ``analysis.json`` go (nothing is written if None).
+    channels : list of str, optional
+        Default: those of :data:`CHANNELS` present in ``arrays``.
+    figures : bool
+        Write the four-panel view of the first ``figure_windows`` windows of each
+        channel and the orbit of the first window.
+
+    Returns
+    -------
+    dict
+        JSON-ready: rates, window length, per channel a list of windows, each with
+        ``imfs`` (mean IF and energy share), ``fft_orders``, ``fft_other_peaks`` and
+        ``decision`` (None: the detector is not part of this analysis), and the
+        figure paths.
+    """
+    fs = check_rate(fs, "fs")
+    f_rot = check_rate(f_rot, "f_rot")
+    revolutions = check_positive_int(revolutions, "revolutions")
+    names = [c for c in CHANNELS if c in arrays] if channels is None else list(channels)
+    if not names:
+        raise ValueError(f"arrays has channels {sorted(arrays)}: allowed at least one of {', '.join(CHANNELS)}")
+    data = {}
+    for c in names:
+        if c not in arrays:
+            raise ValueError(f"channels has {c!r}, not in the recording: allowed {', '.join(sorted(arrays))}")
+        data[c] = check_signal(arrays[c], c)
+    n = min(v.size for v in data.values())
+    win = int(round(revolutions * fs / f_rot))
+    if win < 8 or n < win:
+        raise ValueError(f"recording has {n} samples: allowed at least one window of {win} samples "
+                         f"({revolutions} revolutions at {f_rot:g} Hz, fs {fs:g} Hz)")
+    n_win = n // win
+    opts = dict(hht_options or {})
+    out = Path(out_dir) if out_dir is not None else None
+    report = {"source": source, "sample_rate_hz": fs, "speed_hz": f_rot, "revolutions_per_window": revolutions,
+              "window_samples": win, "n_windows": n_win, "unused_samples": n - n_win * win,
+              "hht_options": opts, "channels": {}, "figures": []}
+    angle = arrays.get("shaft_angle_deg")
+    for c in names:
+        label, unit = CHANNELS.get(c, (c, ""))
+        windows = []
+        for w in range(n_win):
+            seg = data[c][w * win:(w + 1) * win]
+            r = hht(seg, fs, **opts)
+            s = {"index": w, "start_sample": w * win}
+            s.update(window_summary(seg, fs, f_rot, result=r))
+            windows.append(s)
+            if figures and out is not None and w < figure_windows:
+                from .figures import four_panel_figure
+                path = out / f"{c}_w{w}.png"
+                ang = None if angle is None else np.asarray(angle, dtype=float)[w * win:(w + 1) * win]
+                four_panel_figure(seg, fs, f_rot, path, unit=unit, result=r, shaft_angle_deg=ang,
+                                  title=f"{source or 'recording'}: {label} response, window {w}")
+                report["figures"].append(str(path))
+        report["channels"][c] = {"name": label, "unit": unit, "windows": windows}
+    if figures and out is not None and "lateral_y_m" in arrays and "lateral_z_m" in arrays:
+        from .figures import orbit_figure
+        path = out / "orbit_w0.png"
+        y = check_signal(arrays["lateral_y_m"], "lateral_y_m")[:win]
+        z = check_signal(arrays["lateral_z_m"], "lateral_z_m")[:win]
+        orbit_figure(y, z, path, title=f"{source or 'recording'}: orbit, window 0")
+        report["figures"].append(str(path))
+    if out is not None:
+        import json
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "analysis.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+    return report

@@ -1,0 +1,269 @@
+"""Figures as PNG (matplotlib, Agg, no pyplot state): the paper's four-panel view, orbit, Campbell.
+
+``four_panel_figure`` draws, for one channel over four revolutions, the views
+of Patel & Darpe (2009): (a) waveform against shaft angle, (b) FFT amplitude
+against rotation order with the orders found marked, (c) instantaneous
+frequency of the IMFs against shaft angle and (d) the Hilbert-Huang spectrum
+(darker = more energy, log scale). Frequencies read as f / fs on the left, as
+the paper plots them, and in orders of rotation on the right.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import numpy as np  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from .hht import HHTResult, fft_spectrum, fft_window_for, hht, spectral_peaks  # noqa: E402
+from .hht._checks import check_rate, check_signal  # noqa: E402
+
+__all__ = ["four_panel_figure", "orbit_figure", "campbell_figure", "choose_f_max", "scaled_unit",
+           "FOUR_PANEL_AXES"]
+
+FOUR_PANEL_AXES = 5          # waveform, FFT, IF, HHS and the HHS colour bar
+_PREFIXES = {"m": ((1.0, "m"), (1e-3, "mm"), (1e-6, "µm"), (1e-9, "nm")),
+             "rad": ((1.0, "rad"), (1e-3, "mrad"), (1e-6, "µrad"))}
+_DPI = 110
+
+
+def scaled_unit(x, unit: str) -> tuple[float, str]:
+    """A display factor and unit (m -> µm, rad -> mrad, ...) for values like ``x``."""
+    if unit not in _PREFIXES:
+        return 1.0, unit
+    peak = float(np.max(np.abs(x))) if np.size(x) else 0.0
+    for factor, name in _PREFIXES[unit]:
+        if peak >= factor:
+            return 1.0 / factor, name
+    factor, name = _PREFIXES[unit][-1]
+    return 1.0 / factor, name
+
+
+def _weighted_quantile(v: np.ndarray, w: np.ndarray, q: float) -> float:
+    order = np.argsort(v)
+    c = np.cumsum(w[order])
+    return float(v[order][min(np.searchsorted(c, q * c[-1]), v.size - 1)])
+
+
+def choose_f_max(result: HHTResult, f_rot: float, *, min_share: float = 0.01) -> float:
+    """Upper frequency for the IF and HHS panels: 1.3 x the highest energy-weighted 95th
+    percentile IF (weights a^2, interior) of the IMFs holding >= ``min_share`` of the energy;
+    at least 6X, at most fs / 2, rounded up to a whole order."""
+    top = 6.0 * f_rot
+    share = result.energy_share
+    for i in np.nonzero(share >= min_share)[0]:
+        f = result.frequency[i, result.interior]
+        w = result.amplitude[i, result.interior] ** 2
+        if f.size and w.sum() > 0:
+            top = max(top, 1.3 * _weighted_quantile(f, w, 0.95))
+    top = min(top, result.fs / 2.0)
+    return min(np.ceil(top / f_rot) * f_rot, result.fs / 2.0)
+
+
+def _save(fig: Figure, out) -> Figure:
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=_DPI)
+    return fig
+
+
+def four_panel_figure(signal, fs: float, f_rot: float, out, *, unit: str = "m", title: str = "",
+                      shaft_angle_deg=None, result: HHTResult | None = None,
+                      f_max_hz: float | None = None, max_order: float | None = None,
+                      min_share: float = 0.01, dynamic_range_db: float = 40.0,
+                      ylabel: str | None = None) -> Figure:
+    """Write the four-panel view of ``signal`` to ``out`` (PNG) and return the figure.
+
+    Parameters
+    ----------
+    signal : array_like, 1-D
+        One channel, normally four revolutions (1440 samples at 360 per revolution).
+    fs, f_rot : float
+        Sample rate and shaft speed, Hz.
+    unit : str
+        Unit of ``signal`` ("m" or "rad" get a readable prefix).
+    shaft_angle_deg : array_like, optional
+        Angle of each sample; default 360 f_rot t from 0.
+    result : HHTResult, optional
+        A precomputed ``hht(signal, fs)``.
+    f_max_hz : float, optional
+        Top of the IF and HHS panels (default :func:`choose_f_max`).
+    max_order : float, optional
+        Right end of the FFT panel in orders (default the larger of 10 and f_max / f_rot).
+    min_share : float
+        IMFs below this energy share are left out of the IF panel.
+    dynamic_range_db : float
+        HHS colour range below its maximum (energy, 10 log10).
+    ylabel : str, optional
+        Name of the quantity on the waveform axis (default from ``unit``).
+    """
+    x = check_signal(signal, "signal", min_len=8)
+    fs = check_rate(fs, "fs")
+    f_rot = check_rate(f_rot, "f_rot")
+    r = result if result is not None else hht(x, fs)
+    angle = (np.arange(x.size) * 360.0 * f_rot / fs if shaft_angle_deg is None
+             else np.asarray(shaft_angle_deg, dtype=float) - float(np.asarray(shaft_angle_deg)[0]))
+    k, uname = scaled_unit(x, unit)
+    f_top = choose_f_max(r, f_rot, min_share=min_share) if f_max_hz is None else check_rate(f_max_hz, "f_max_hz")
+    o_top = max(10.0, f_top / f_rot) if max_order is None else float(max_order)
+    ang_max = float(angle[-1]) if angle.size else 1440.0
+
+    fig = Figure(figsize=(12.5, 8.6), layout="constrained")
+    axs = fig.subplots(2, 2)
+    if title:
+        fig.suptitle(title, fontsize=13)
+
+    # (a) waveform
+    ax = axs[0, 0]
+    ax.plot(angle, x * k, color="k", lw=0.9)
+    what = ylabel or {"m": "displacement", "rad": "twist"}.get(unit, "response")
+    ax.set(xlim=(0, ang_max), xlabel="shaft angle (degrees)", ylabel=f"{what} ({uname})",
+           title="(a) waveform")
+    ax.set_xticks(np.arange(0, ang_max + 1, 360))
+    ax.grid(alpha=0.3)
+
+    # (b) FFT against order
+    ax = axs[0, 1]
+    window = fft_window_for(x.size, fs, f_rot)
+    f, amp = fft_spectrum(x, fs, window=window)
+    sel = f <= o_top * f_rot
+    ax.vlines(f[sel] / f_rot, 0, amp[sel] * k, color="k", lw=1.2)
+    peaks = [p for p in spectral_peaks(f, amp, f_rot, rel_threshold=0.05) if p.order <= o_top]
+    peaks = sorted(sorted(peaks, key=lambda p: -p.amplitude)[:14], key=lambda p: p.order)
+    top = float(amp[sel][1:].max() * k) if sel.sum() > 1 else 1.0
+    for p in peaks:
+        ax.annotate(p.label, (p.order, p.amplitude * k), xytext=(0, 3), textcoords="offset points",
+                    ha="center", va="bottom", fontsize=8, color="k" if p.synchronous else "tab:red")
+    ax.set(xlim=(0, o_top), ylim=(0, 1.15 * top if top > 0 else 1), xlabel="frequency (orders of rotation, f / f_rot)",
+           ylabel=f"amplitude ({uname})", title=f"(b) FFT ({'' if window == 'boxcar' else 'Hann window; '}red: non-synchronous peaks)")
+    ax.set_xticks(np.arange(0, o_top + 0.5, _tick_step(o_top)))
+    sec = ax.secondary_xaxis("top", functions=(lambda o: o * f_rot, lambda h: h / f_rot))
+    sec.set_xlabel("frequency (Hz)")
+    ax.grid(alpha=0.3)
+
+    # (c) instantaneous frequency of the IMFs
+    ax = axs[1, 0]
+    _edge_shading(ax, angle, r.interior)
+    share = r.energy_share
+    shown = [i for i in np.argsort(-share) if share[i] >= min_share][:6]
+    for i in sorted(shown):
+        a = r.amplitude[i]
+        fi = np.where(a >= 0.05 * a.max(), r.frequency[i], np.nan) / fs
+        ax.plot(angle, fi, lw=1.0, label=f"IMF {i + 1} ({100 * share[i]:.0f} %)")
+    ax.set(xlim=(0, ang_max), ylim=(0, f_top / fs), xlabel="shaft angle (degrees)",
+           ylabel="normalised frequency f / fs", title="(c) instantaneous frequency of the IMFs")
+    ax.set_xticks(np.arange(0, ang_max + 1, 360))
+    _order_axis(ax, fs, f_rot, f_top)
+    if shown:
+        ax.legend(fontsize=8, loc="upper right", title="energy share", title_fontsize=8)
+    ax.grid(alpha=0.3)
+
+    # (d) Hilbert-Huang spectrum
+    ax = axs[1, 1]
+    step = max(1, x.size // 360)
+    per_order = max(1, int(round(150 * f_rot / f_top)))       # bins centred on the orders
+    df = f_rot / per_order
+    n_bins = int(np.ceil(f_top / df))
+    hs = r.spectrum(f_min=0.5 * df, f_max=(n_bins + 0.5) * df, n_freq=n_bins, time_bin=step)
+    e = hs.energy * k * k
+    vmax = float(e.max()) if e.size and e.max() > 0 else 1.0
+    norm = LogNorm(vmin=vmax * 10 ** (-dynamic_range_db / 10), vmax=vmax, clip=True)
+    t_edges = np.arange(hs.energy.shape[0] + 1) * step * 360.0 * f_rot / fs
+    img = ax.pcolormesh(t_edges, hs.freq_edges_norm, np.ma.masked_less_equal(e, 0).T, cmap="Greys",
+                        norm=norm, shading="flat", rasterized=True)
+    ax.set(xlim=(0, ang_max), ylim=(0, f_top / fs), xlabel="shaft angle (degrees)",
+           ylabel="normalised frequency f / fs", title="(d) Hilbert-Huang spectrum")
+    ax.set_xticks(np.arange(0, ang_max + 1, 360))
+    _order_axis(ax, fs, f_rot, f_top)
+    cb = fig.colorbar(img, ax=ax, pad=0.02, fraction=0.05)
+    cb.set_label(f"energy a²/2 per bin ({uname}²), log scale")
+    return _save(fig, out)
+
+
+def _edge_shading(ax, angle, interior) -> None:
+    out = ~np.asarray(interior, dtype=bool)
+    if angle.size and out.any() and not out.all():
+        lo = angle[np.argmax(~out)]
+        hi = angle[len(out) - 1 - np.argmax(~out[::-1])]
+        ax.axvspan(angle[0], lo, color="0.92", lw=0)
+        ax.axvspan(hi, angle[-1], color="0.92", lw=0)
+
+
+def _tick_step(n: float) -> int:
+    return 1 if n <= 12 else 2 if n <= 24 else 5 if n <= 60 else 20
+
+
+def _order_axis(ax, fs: float, f_rot: float, f_top: float) -> None:
+    sec = ax.secondary_yaxis("right", functions=(lambda v: v * fs / f_rot, lambda o: o * f_rot / fs))
+    n = int(np.floor(f_top / f_rot))
+    sec.set_yticks(np.arange(0, n + 1, _tick_step(n)))
+    sec.set_ylabel("order of rotation (f / f_rot)")
+
+
+def orbit_figure(y, z, out, *, unit: str = "m", title: str = "", clearance: float | None = None,
+                 stator_centre: tuple[float, float] = (0.0, 0.0)) -> Figure:
+    """Orbit of the lateral pair: vertical ``y`` against horizontal ``z`` (from the bearing centre
+    line, the origin); optional clearance circle of radius ``clearance`` about ``stator_centre`` (y, z)."""
+    yv = check_signal(y, "y", min_len=2)
+    zv = check_signal(z, "z", min_len=2)
+    if yv.size != zv.size:
+        raise ValueError(f"y has {yv.size} samples but z has {zv.size}: allowed equal lengths")
+    ref = np.r_[yv, zv, [clearance] if clearance else []]
+    k, uname = scaled_unit(ref, unit)
+    fig = Figure(figsize=(6.4, 6.2), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    if clearance:
+        th = np.linspace(0, 2 * np.pi, 361)
+        cy, cz = stator_centre
+        ax.plot((cz + clearance * np.cos(th)) * k, (cy + clearance * np.sin(th)) * k, "--", color="0.5", lw=1,
+                label=f"clearance {clearance * k:.3g} {uname}")
+    ax.plot(zv * k, yv * k, color="k", lw=0.9, label="orbit")
+    ax.plot(zv[0] * k, yv[0] * k, "o", color="tab:red", ms=5, label="start")
+    i = min(len(zv) - 1, max(1, len(zv) // 90))
+    ax.annotate("", xy=(zv[i] * k, yv[i] * k), xytext=(zv[0] * k, yv[0] * k),
+                arrowprops={"arrowstyle": "->", "color": "tab:red"})
+    ax.plot(0, 0, "+", color="0.4", ms=10)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set(xlabel=f"horizontal z ({uname})", ylabel=f"vertical y ({uname})", title=title or "orbit")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    return _save(fig, out)
+
+
+def campbell_figure(speeds_hz, freqs_hz_2d, labels, out, *, title: str = "Campbell diagram",
+                    operating_speed_hz: float | None = None, orders=(1.0,)) -> Figure:
+    """Natural frequencies against shaft speed, one line per mode, plus the order lines (1X).
+
+    ``freqs_hz_2d`` has shape (n_speeds, n_modes); ``labels`` one name per mode.
+    """
+    s = check_signal(speeds_hz, "speeds_hz", min_len=1)
+    f = np.asarray(freqs_hz_2d, dtype=float)
+    if f.ndim == 1:
+        f = f[:, None]
+    if f.shape[0] != s.size:
+        raise ValueError(f"freqs_hz_2d has shape {f.shape}: allowed ({s.size}, n_modes)")
+    if not np.isfinite(f).all():
+        raise ValueError("freqs_hz_2d contains NaN or inf: allowed finite frequencies in Hz")
+    labels = list(labels)
+    if len(labels) != f.shape[1]:
+        raise ValueError(f"labels has {len(labels)} names: allowed one per mode ({f.shape[1]})")
+    fig = Figure(figsize=(8, 5.6), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    for j, name in enumerate(labels):
+        ax.plot(s, f[:, j], "-o" if s.size < 15 else "-", ms=3, lw=1.4, label=name)
+    top = max(float(f.max()), float(s.max())) * 1.08
+    for o in orders:
+        ax.plot([0, s.max()], [0, o * s.max()], "--", color="k", lw=1, label=f"{o:g}X")
+    if operating_speed_hz is not None:
+        ax.axvline(operating_speed_hz, color="tab:red", lw=1, ls=":",
+                   label=f"operating speed {operating_speed_hz:g} Hz")
+    ax.set(xlim=(0, float(s.max())), ylim=(0, top), xlabel="shaft speed (Hz)",
+           ylabel="natural frequency (Hz)", title=title)
+    sec = ax.secondary_xaxis("top", functions=(lambda hz: hz * 60.0, lambda rpm: rpm / 60.0))
+    sec.set_xlabel("shaft speed (rpm)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    return _save(fig, out)

@@ -1,0 +1,135 @@
+"""Empirical mode decomposition: a thin wrapper over PyEMD.
+
+The signal is split into intrinsic mode functions (IMFs) and a residue
+(Huang et al. 1998, eq. 5.1)::
+
+    x(t) = sum_{i=1..n} c_i(t) + r_n(t)
+
+IMFs come out highest frequency first. The residue is computed here as
+``x - imfs.sum(axis=0)``, so the decomposition is complete to rounding.
+
+Sifting stop. PyEMD's thresholds are absolute, so the signal is centred and
+scaled to unit standard deviation before sifting and the IMFs scaled back; the
+result does not depend on the units (metres, radians). The default stop is the
+S-number criterion (Huang et al. 2003): an IMF is accepted once the numbers of
+extrema and zero crossings differ by at most one for ``s_number`` consecutive
+sifts, with at most ``max_sifts`` sifts per IMF. ``s_number=None`` selects
+PyEMD's Cauchy-type thresholds instead. The "cubic" envelopes are by default
+evaluated by a compiled twin of ``scipy.interpolate.CubicSpline``
+(:mod:`._spline`, same spline to rounding); everything else is PyEMD's. See
+``docs/hht.md`` for the speed and accuracy trade-off behind the defaults.
+
+Methods: ``"emd"`` (plain, default), ``"eemd"`` (Wu & Huang 2009) and
+``"ceemdan"`` (Torres et al. 2011). The noise-assisted ones always run their
+trials serially from one seeded generator, so a given ``seed`` gives the same
+IMFs on every call (PyEMD's process-parallel EEMD would reuse one noise stream
+in every worker).
+"""
+from __future__ import annotations
+
+import numpy as np
+from PyEMD import CEEMDAN, EEMD, EMD
+
+from ._checks import check_positive_int, check_signal
+from ._spline import cubic_not_a_knot
+
+__all__ = ["emd", "METHODS", "SPLINE_KINDS", "DEFAULT_S_NUMBER", "DEFAULT_MAX_SIFTS"]
+
+METHODS = ("emd", "eemd", "ceemdan")
+SPLINE_KINDS = ("cubic", "akima", "pchip", "cubic_hermite", "slinear", "quadratic", "linear")
+DEFAULT_S_NUMBER = 1
+DEFAULT_MAX_SIFTS = 8
+
+
+class _FastSplineEMD(EMD):
+    """PyEMD's EMD with its "cubic" envelope evaluated by a compiled twin of CubicSpline."""
+
+    def spline_points(self, T, extrema):
+        if self.spline_kind == "cubic" and extrema.shape[1] > 3:
+            t = T[(T >= extrema[0, 0]) & (T <= extrema[0, -1])]
+            return t, cubic_not_a_knot(np.ascontiguousarray(extrema[0], dtype=np.float64),
+                                       np.ascontiguousarray(extrema[1], dtype=np.float64), t)
+        return super().spline_points(T, extrema)
+
+
+def _pyemd(spline_kind: str, s_number, max_sifts: int, fast_spline: bool) -> EMD:
+    # PyEMD counts the first pass as iteration 1 and stops when the count reaches
+    # MAX_ITERATION, so max_sifts sifts need MAX_ITERATION = max_sifts + 1.
+    kwargs = {"MAX_ITERATION": max_sifts + 1}
+    if s_number is not None:
+        kwargs["FIXE_H"] = s_number
+    cls = _FastSplineEMD if fast_spline else EMD
+    return cls(spline_kind=spline_kind, **kwargs)
+
+
+def emd(signal, *, method: str = "emd", max_imf: int = -1, spline_kind: str = "cubic",
+        s_number: int | None = DEFAULT_S_NUMBER, max_sifts: int = DEFAULT_MAX_SIFTS,
+        fast_spline: bool = True, trials: int = 100, noise_width: float = 0.05, epsilon: float = 0.005,
+        seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Decompose ``signal`` into IMFs and a residue.
+
+    Parameters
+    ----------
+    signal : array_like, 1-D, finite
+    method : {"emd", "eemd", "ceemdan"}
+    max_imf : int
+        At most this many IMFs (-1: as many as the signal holds).
+    spline_kind : str
+        Envelope interpolation passed to PyEMD (``SPLINE_KINDS``).
+    s_number : int or None
+        S-number stop (PyEMD ``FIXE_H``); None uses PyEMD's threshold tests.
+    max_sifts : int
+        Upper bound on sifts per IMF.
+    fast_spline : bool
+        Evaluate the "cubic" envelopes with the compiled twin of
+        ``scipy.interpolate.CubicSpline`` (same values, about 20x faster per
+        call); False runs PyEMD's own scipy call.
+    trials, noise_width, epsilon, seed
+        Ensemble size, EEMD noise (fraction of the signal range), CEEMDAN noise
+        scale and the noise seed; ignored by plain EMD.
+
+    Returns
+    -------
+    imfs : ndarray, shape (n_imf, n)
+        Highest frequency first; ``n_imf`` may be 0 (constant signal).
+    residue : ndarray, shape (n,)
+        ``signal - imfs.sum(axis=0)``.
+    """
+    x = check_signal(signal, "signal")
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r} is invalid: allowed one of {', '.join(METHODS)}")
+    if spline_kind not in SPLINE_KINDS:
+        raise ValueError(f"spline_kind = {spline_kind!r} is invalid: allowed one of {', '.join(SPLINE_KINDS)}")
+    if isinstance(max_imf, bool) or not isinstance(max_imf, (int, np.integer)) or (max_imf < 1 and max_imf != -1):
+        raise ValueError(f"max_imf = {max_imf!r} is invalid: allowed -1 (all) or an integer >= 1")
+    if s_number is not None:
+        check_positive_int(s_number, "s_number")
+    check_positive_int(max_sifts, "max_sifts")
+    check_positive_int(trials, "trials")
+    for name, v in (("noise_width", noise_width), ("epsilon", epsilon)):
+        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r} is invalid: allowed a finite number > 0")
+
+    n = x.size
+    centre = float(x.mean())
+    scale = float(np.std(x - centre))
+    if n < 4 or scale <= 1e-12 * max(1.0, abs(centre)):
+        return np.zeros((0, n)), x.copy()      # nothing oscillates: all residue
+    s = (x - centre) / scale
+
+    base = _pyemd(spline_kind, s_number, max_sifts, bool(fast_spline))
+    t = np.arange(n, dtype=np.float64)
+    if method == "emd":
+        base.emd(s, t, max_imf=max_imf)
+        imfs, _ = base.get_imfs_and_residue()
+    elif method == "eemd":
+        ens = EEMD(trials=trials, noise_width=noise_width, ext_EMD=base, parallel=False)
+        ens.noise_seed(seed)
+        imfs = ens.eemd(s, t, max_imf=max_imf)
+    else:
+        ens = CEEMDAN(trials=trials, epsilon=epsilon, ext_EMD=base, parallel=False)
+        ens.noise_seed(seed)
+        comps = ens.ceemdan(s, t, max_imf=max_imf)
+        imfs = comps[:-1]                       # CEEMDAN appends its residue row
+    imfs = np.asarray(imfs, dtype=np.float64).reshape(-1, n) * scale
+    return imfs, x - imfs.sum(axis=0)

@@ -1,0 +1,95 @@
+"""The Hilbert-Huang transform of one signal window: EMD, then Hilbert per IMF.
+
+``hht(x, fs)`` returns an :class:`HHTResult` holding the IMFs, the residue and
+each IMF's instantaneous amplitude, phase and frequency (Huang et al. 1998,
+eqs. 5.1 and 2.1-2.4), plus the interior mask for statistics that should skip
+the window ends.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import check_rate, check_signal
+from .emd import DEFAULT_MAX_SIFTS, DEFAULT_S_NUMBER, emd
+from .hilbert import (analytic_signal, instantaneous_amplitude, instantaneous_frequency,
+                      instantaneous_phase, interior_mask)
+from .spectrum import HilbertSpectrum, hilbert_spectrum
+
+__all__ = ["HHTResult", "hht"]
+
+
+@dataclass(frozen=True)
+class HHTResult:
+    """IMFs (k, n), residue (n,), amplitude / phase (rad) / frequency (Hz) (k, n), interior mask (n,)."""
+
+    signal: np.ndarray
+    fs: float
+    imfs: np.ndarray
+    residue: np.ndarray
+    amplitude: np.ndarray
+    phase: np.ndarray
+    frequency: np.ndarray
+    interior: np.ndarray
+
+    @property
+    def n_imf(self) -> int:
+        return int(self.imfs.shape[0])
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return np.arange(self.signal.size) / self.fs
+
+    @property
+    def energy(self) -> np.ndarray:
+        """Energy of each IMF, sum_t c_i(t)^2."""
+        return np.einsum("ij,ij->i", self.imfs, self.imfs)
+
+    @property
+    def energy_share(self) -> np.ndarray:
+        """Each IMF's share of the total IMF energy (the residue, e.g. a static sag, excluded)."""
+        e = self.energy
+        total = e.sum()
+        return e / total if total > 0 else np.zeros_like(e)
+
+    @property
+    def mean_frequency(self) -> np.ndarray:
+        """Energy-weighted mean IF of each IMF over the interior, Hz: sum a^2 f / sum a^2."""
+        w = self.amplitude[:, self.interior] ** 2
+        f = self.frequency[:, self.interior]
+        den = w.sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = (w * f).sum(axis=1) / den
+        return np.where(den > 0, out, np.nan)
+
+    def spectrum(self, *, f_max: float | None = None, n_freq: int = 200, time_bin: int = 1,
+                 interior_only: bool = False, f_min: float = 0.0) -> HilbertSpectrum:
+        """Hilbert-Huang spectrum of these IMFs, see :func:`hilbert_spectrum`."""
+        return hilbert_spectrum(self.amplitude, self.frequency, self.fs, f_max=f_max, n_freq=n_freq,
+                                time_bin=time_bin, mask=self.interior if interior_only else None, f_min=f_min)
+
+
+def hht(signal, fs: float, *, method: str = "emd", pad: str = "mirror", edge: int | None = None,
+        max_imf: int = -1, spline_kind: str = "cubic", s_number: int | None = DEFAULT_S_NUMBER,
+        max_sifts: int = DEFAULT_MAX_SIFTS, fast_spline: bool = True, trials: int = 100,
+        noise_width: float = 0.05, epsilon: float = 0.005, seed: int = 0) -> HHTResult:
+    """Hilbert-Huang transform of ``signal`` sampled at ``fs`` Hz.
+
+    The decomposition options are those of :func:`~hht_monitor_node.hht.emd.emd`;
+    ``pad`` is the end treatment of :func:`~hht_monitor_node.hht.hilbert.analytic_signal`
+    and ``edge`` the margin (samples) of the interior mask (default 10 % of the window).
+    """
+    x = check_signal(signal, "signal")
+    fs = check_rate(fs, "fs")
+    imfs, residue = emd(x, method=method, max_imf=max_imf, spline_kind=spline_kind, s_number=s_number,
+                        max_sifts=max_sifts, fast_spline=fast_spline, trials=trials,
+                        noise_width=noise_width, epsilon=epsilon, seed=seed)
+    mask = interior_mask(x.size, edge)
+    if imfs.shape[0]:
+        z = analytic_signal(imfs, pad=pad)
+        amp, ph, freq = instantaneous_amplitude(z), instantaneous_phase(z), instantaneous_frequency(z, fs)
+    else:
+        amp = ph = freq = np.zeros((0, x.size))
+    return HHTResult(signal=x, fs=fs, imfs=imfs, residue=residue, amplitude=amp, phase=ph,
+                     frequency=freq, interior=mask)

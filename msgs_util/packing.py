@@ -1,0 +1,725 @@
+"""Wire format of rotor_hht sample chunks, carried in ``std_msgs/msg/Float64MultiArray``.
+
+A chunk is N consecutive samples of C wire columns, row-major (samples x
+channels).  The message alone describes itself::
+
+    layout.dim[0] = {label: "sample;v=1;fs=<fs>[;key=value...]", size: N, stride: N*C}
+    layout.dim[1] = {label: "channel;sample_index[1],time[s],<name>[<unit>],...",
+                     size: C, stride: C}
+    layout.data_offset = 0
+    data = N*C float64, data[i*C + j] = sample i, column j
+
+Column 0 is the absolute sample index (an integer, exact in float64 below
+2**53), column 1 the time of the sample in seconds (``t0 + k/fs``); the
+following columns are the signal channels.  The grammar and the validation
+rules are documented in ``msgs_util/README.md``.
+
+This module does not import rclpy: ``unpack_chunk`` duck-types any message
+object (rclpy, mcap_ros2, rosbags) or a plain dict, ``to_ros`` fills a message
+class the caller passes in.  ``chunk_to_cdr``/``chunk_from_cdr`` encode and
+decode the CDR bytes of the message directly (numpy, no per-element Python),
+for raw subscriptions and for recording.
+"""
+from __future__ import annotations
+
+import array
+import importlib
+import math
+import re
+import struct
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+__all__ = [
+    "WIRE_VERSION", "MSG_TYPE", "VIBRATION_TOPIC", "GROUND_TRUTH_TOPIC",
+    "VIBRATION_CHANNELS", "VIBRATION_UNITS", "GROUND_TRUTH_CHANNELS", "GROUND_TRUTH_UNITS",
+    "MessageError", "Chunk", "pack_chunk", "unpack_chunk", "to_ros",
+    "chunk_to_cdr", "chunk_from_cdr", "decode_float64_multiarray_cdr",
+    "format_sample_label", "parse_sample_label", "format_channel_label", "parse_channel_label",
+    "vibration_chunk", "ground_truth_chunk", "keyphasor_indices",
+    "StreamEvent", "StreamChecker",
+]
+
+WIRE_VERSION = 1
+MSG_TYPE = "std_msgs/msg/Float64MultiArray"
+VIBRATION_TOPIC = "/rotor/vibration"
+GROUND_TRUTH_TOPIC = "/rotor/ground_truth"
+
+#: Signal channels of the vibration stream (after sample_index, time).
+VIBRATION_CHANNELS = ("shaft_angle", "lateral_y", "lateral_z", "torsional")
+VIBRATION_UNITS = ("deg", "m", "m", "rad")
+#: Signal channels of the ground-truth stream (after sample_index, time).
+GROUND_TRUTH_CHANNELS = ("contact", "crack_open_fraction", "penetration", "normal_force")
+GROUND_TRUTH_UNITS = ("1", "1", "m", "N")
+
+INDEX_COLUMN = ("sample_index", "1")
+TIME_COLUMN = ("time", "s")
+RESERVED_NAMES = frozenset({INDEX_COLUMN[0], TIME_COLUMN[0]})
+MAX_EXACT_INDEX = 2 ** 53            # float64 holds every integer below this exactly
+
+_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_UNIT_RE = re.compile(r"^[A-Za-z0-9_/*^.%+\-]+$")
+_KEY_RE = re.compile(r"^[a-z][a-z0-9_]*$")
+_VALUE_RE = re.compile(r"^[^;=\s]+$")
+_COLUMN_RE = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\[([A-Za-z0-9_/*^.%+\-]+)\]$")
+
+SAMPLE_DIM = "sample"
+CHANNEL_DIM = "channel"
+
+
+class MessageError(ValueError):
+    """A message (or a Chunk) that does not follow the wire format.
+
+    ``field`` names the offending field (``"layout.dim[0].label"``), ``value``
+    is what was found, ``allowed`` what is allowed.
+    """
+
+    def __init__(self, field: str, value: Any, allowed: str, detail: str = ""):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        shown = repr(value)
+        if len(shown) > 200:
+            shown = shown[:197] + "..."
+        msg = f"{field}: got {shown}; allowed: {allowed}"
+        if detail:
+            msg += f" ({detail})"
+        super().__init__(msg)
+
+
+# --------------------------------------------------------------------------- labels
+
+def _format_fs(fs: float) -> str:
+    return repr(float(fs))          # shortest text that round-trips exactly
+
+
+def format_sample_label(fs: float, meta: Mapping[str, str] | None = None) -> str:
+    """``"sample;v=1;fs=5270.4[;key=value...]"``."""
+    parts = [SAMPLE_DIM, f"v={WIRE_VERSION}", f"fs={_format_fs(fs)}"]
+    for k, v in (meta or {}).items():
+        parts.append(f"{k}={v}")
+    return ";".join(parts)
+
+
+def parse_sample_label(label: Any, field: str = "layout.dim[0].label") -> tuple[float, dict[str, str]]:
+    """Parse dim[0].label -> (fs, meta). Raises MessageError."""
+    grammar = f"'{SAMPLE_DIM};v={WIRE_VERSION};fs=<positive finite float>[;key=value...]'"
+    if not isinstance(label, str):
+        raise MessageError(field, label, f"a string {grammar}")
+    parts = label.split(";")
+    if parts[0] != SAMPLE_DIM:
+        raise MessageError(field, label, f"a label starting with '{SAMPLE_DIM};' ({grammar})")
+    kv: dict[str, str] = {}
+    for p in parts[1:]:
+        k, sep, v = p.partition("=")
+        if not sep or not _KEY_RE.match(k) or not _VALUE_RE.match(v):
+            raise MessageError(field, label, grammar, f"bad item {p!r}")
+        if k in kv:
+            raise MessageError(field, label, grammar, f"key {k!r} repeated")
+        kv[k] = v
+    if "v" not in kv:
+        raise MessageError(field, label, grammar, "version key 'v' missing")
+    if kv["v"] != str(WIRE_VERSION):
+        raise MessageError(field, f"v={kv['v']}", f"v={WIRE_VERSION} (the only wire version known)",
+                           "unknown wire format version")
+    if "fs" not in kv:
+        raise MessageError(field, label, grammar, "sample rate key 'fs' missing")
+    try:
+        fs = float(kv["fs"])
+    except ValueError:
+        fs = float("nan")
+    if not (math.isfinite(fs) and fs > 0):
+        raise MessageError(field, f"fs={kv['fs']}", "fs=<positive finite float>, e.g. fs=5270.4")
+    meta = {k: v for k, v in kv.items() if k not in ("v", "fs")}
+    return fs, meta
+
+
+def format_channel_label(channels: Iterable[str], units: Iterable[str]) -> str:
+    """``"channel;sample_index[1],time[s],<name>[<unit>],..."``."""
+    cols = [INDEX_COLUMN, TIME_COLUMN, *zip(channels, units)]
+    return CHANNEL_DIM + ";" + ",".join(f"{n}[{u}]" for n, u in cols)
+
+
+def parse_channel_label(label: Any, field: str = "layout.dim[1].label") -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Parse dim[1].label -> (signal channel names, units), without the two index/time columns."""
+    grammar = (f"'{CHANNEL_DIM};sample_index[1],time[s],<name>[<unit>],...' with names "
+               "[A-Za-z_][A-Za-z0-9_]*, units [A-Za-z0-9_/*^.%+-]+")
+    if not isinstance(label, str):
+        raise MessageError(field, label, f"a string {grammar}")
+    head, sep, body = label.partition(";")
+    if head != CHANNEL_DIM or not sep:
+        raise MessageError(field, label, f"a label starting with '{CHANNEL_DIM};' ({grammar})")
+    names, units = [], []
+    for item in body.split(","):
+        m = _COLUMN_RE.match(item)
+        if not m:
+            raise MessageError(field, label, grammar, f"bad column {item!r}")
+        names.append(m.group(1))
+        units.append(m.group(2))
+    if len(names) < 2 or (names[0], units[0]) != INDEX_COLUMN or (names[1], units[1]) != TIME_COLUMN:
+        raise MessageError(field, label, "first two columns 'sample_index[1],time[s]'")
+    if len(set(names)) != len(names):
+        raise MessageError(field, label, "unique column names")
+    if len(names) < 3:
+        raise MessageError(field, label, "at least one signal column after sample_index and time")
+    return tuple(names[2:]), tuple(units[2:])
+
+
+# --------------------------------------------------------------------------- Chunk
+
+@dataclass(eq=False)
+class Chunk:
+    """N consecutive samples of the signal channels of one stream.
+
+    ``data`` holds only the signal channels (shape N x len(channels), float64);
+    the wire adds the ``sample_index`` and ``time`` columns, which are
+    ``first_index + k`` and ``t0 + k / fs`` for row k.
+    """
+
+    channels: tuple[str, ...]
+    units: tuple[str, ...]
+    fs: float
+    first_index: int
+    t0: float
+    data: np.ndarray
+    meta: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.channels = tuple(self.channels)
+        self.units = tuple(self.units)
+        if not self.channels:
+            raise MessageError("Chunk.channels", self.channels, "at least one channel name")
+        for n in self.channels:
+            if not isinstance(n, str) or not _NAME_RE.match(n):
+                raise MessageError("Chunk.channels", n, "names matching [A-Za-z_][A-Za-z0-9_]*")
+            if n in RESERVED_NAMES:
+                raise MessageError("Chunk.channels", n, "names other than 'sample_index' and 'time' "
+                                   "(those wire columns are added by pack_chunk)")
+        if len(set(self.channels)) != len(self.channels):
+            raise MessageError("Chunk.channels", self.channels, "unique names")
+        if len(self.units) != len(self.channels):
+            raise MessageError("Chunk.units", self.units, f"{len(self.channels)} units, one per channel")
+        for u in self.units:
+            if not isinstance(u, str) or not _UNIT_RE.match(u):
+                raise MessageError("Chunk.units", u, "units matching [A-Za-z0-9_/*^.%+-]+ ('1' if dimensionless)")
+        fs = float(self.fs)
+        if not (math.isfinite(fs) and fs > 0):
+            raise MessageError("Chunk.fs", self.fs, "a positive finite sample rate in Hz")
+        self.fs = fs
+        fi = self.first_index
+        if isinstance(fi, (float, np.floating)) and float(fi).is_integer():
+            fi = int(fi)
+        if not isinstance(fi, (int, np.integer)) or isinstance(fi, bool):
+            raise MessageError("Chunk.first_index", self.first_index, "an integer >= 0")
+        self.first_index = int(fi)
+        t0 = float(self.t0)
+        if not math.isfinite(t0):
+            raise MessageError("Chunk.t0", self.t0, "a finite time in seconds")
+        self.t0 = t0
+        data = np.asarray(self.data, dtype=np.float64)
+        if data.ndim == 1 and len(self.channels) == 1:
+            data = data[:, None]
+        if data.ndim != 2 or data.shape[1] != len(self.channels) or data.shape[0] < 1:
+            raise MessageError("Chunk.data", f"array of shape {data.shape}",
+                               f"a 2-D array of shape (N >= 1, {len(self.channels)})")
+        self.data = np.ascontiguousarray(data)
+        if not (0 <= self.first_index and self.first_index + self.n - 1 < MAX_EXACT_INDEX):
+            raise MessageError("Chunk.first_index", self.first_index,
+                               f"0 <= first_index and first_index + N - 1 < 2**53")
+        self.meta = dict(self.meta)
+        for k, v in self.meta.items():
+            if not (isinstance(k, str) and _KEY_RE.match(k)) or k in ("v", "fs"):
+                raise MessageError("Chunk.meta", k, "keys matching [a-z][a-z0-9_]* other than 'v', 'fs'")
+            if not (isinstance(v, str) and _VALUE_RE.match(v)):
+                raise MessageError("Chunk.meta", v, "string values without ';', '=' or blanks")
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return int(self.data.shape[0])
+
+    @property
+    def end_index(self) -> int:
+        """Index one past the last sample."""
+        return self.first_index + self.n
+
+    @property
+    def sample_index(self) -> np.ndarray:
+        return np.arange(self.first_index, self.end_index, dtype=np.int64)
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.t0 + np.arange(self.n, dtype=np.float64) / self.fs
+
+    def column(self, name: str) -> np.ndarray:
+        """A signal channel (or 'sample_index' / 'time') by name."""
+        if name == INDEX_COLUMN[0]:
+            return self.sample_index
+        if name == TIME_COLUMN[0]:
+            return self.time
+        try:
+            return self.data[:, self.channels.index(name)]
+        except ValueError:
+            raise KeyError(f"no channel {name!r}; channels: {', '.join(self.channels)}") from None
+
+    def wire_array(self) -> np.ndarray:
+        """The N x (C+2) float64 array carried in ``data`` (index, time, channels)."""
+        out = np.empty((self.n, len(self.channels) + 2), dtype=np.float64)
+        out[:, 0] = self.sample_index
+        out[:, 1] = self.time
+        out[:, 2:] = self.data
+        return out
+
+    def equals(self, other: "Chunk") -> bool:
+        """Bitwise equality (NaN payloads included)."""
+        return (
+            isinstance(other, Chunk)
+            and self.channels == other.channels and self.units == other.units
+            and struct.pack("<d", self.fs) == struct.pack("<d", other.fs)
+            and self.first_index == other.first_index
+            and struct.pack("<d", self.t0) == struct.pack("<d", other.t0)
+            and self.data.shape == other.data.shape
+            and self.data.tobytes() == other.data.tobytes()
+            and self.meta == other.meta
+        )
+
+    def __repr__(self) -> str:
+        return (f"Chunk(channels={self.channels}, units={self.units}, fs={self.fs!r}, "
+                f"first_index={self.first_index}, t0={self.t0!r}, n={self.n}, meta={self.meta})")
+
+
+def vibration_chunk(fs: float, first_index: int, t0: float, *, shaft_angle, lateral_y, lateral_z,
+                    torsional, meta: Mapping[str, str] | None = None) -> Chunk:
+    """A vibration chunk from the simulator's arrays (deg, m, m, rad)."""
+    data = np.column_stack([np.asarray(a, dtype=np.float64)
+                            for a in (shaft_angle, lateral_y, lateral_z, torsional)])
+    return Chunk(VIBRATION_CHANNELS, VIBRATION_UNITS, fs, first_index, t0, data,
+                 dict({"stream": "vibration"} if meta is None else meta))
+
+
+def ground_truth_chunk(fs: float, first_index: int, t0: float, *, contact, crack_open_fraction,
+                       penetration, normal_force, meta: Mapping[str, str] | None = None) -> Chunk:
+    """A ground-truth chunk (contact 0/1, crack open fraction 0..1, penetration m, normal force N)."""
+    data = np.column_stack([np.asarray(a, dtype=np.float64)
+                            for a in (contact, crack_open_fraction, penetration, normal_force)])
+    return Chunk(GROUND_TRUTH_CHANNELS, GROUND_TRUTH_UNITS, fs, first_index, t0, data,
+                 dict({"stream": "ground_truth"} if meta is None else meta))
+
+
+# --------------------------------------------------------------------------- pack / unpack
+
+def _labels_and_sizes(chunk: Chunk) -> tuple[str, str, int, int]:
+    c = len(chunk.channels) + 2
+    return (format_sample_label(chunk.fs, chunk.meta),
+            format_channel_label(chunk.channels, chunk.units), chunk.n, c)
+
+
+def pack_chunk(chunk: Chunk) -> dict:
+    """Message fields of a Float64MultiArray (plain python: dicts and an ``array('d')``).
+
+    The dict is accepted by ``mcap_ros2`` encoders, ``McapRecorder.add`` and ``unpack_chunk``.
+    """
+    l0, l1, n, c = _labels_and_sizes(chunk)
+    data = array.array("d")
+    data.frombytes(chunk.wire_array().tobytes())
+    return {
+        "layout": {
+            "dim": [
+                {"label": l0, "size": n, "stride": n * c},
+                {"label": l1, "size": c, "stride": c},
+            ],
+            "data_offset": 0,
+        },
+        "data": data,
+    }
+
+
+def to_ros(chunk: Chunk, msg_cls, dim_cls=None):
+    """Fill an rclpy ``std_msgs.msg.Float64MultiArray`` (class or instance) with *chunk*.
+
+    ``dim_cls`` (``std_msgs.msg.MultiArrayDimension``) is found next to ``msg_cls``
+    if not given; msgs_util itself never imports rclpy or std_msgs.
+    """
+    msg = msg_cls() if isinstance(msg_cls, type) else msg_cls
+    if dim_cls is None:
+        pkg = type(msg).__module__.rsplit(".", 1)[0]        # std_msgs.msg._float64_multi_array -> std_msgs.msg
+        dim_cls = getattr(importlib.import_module(pkg), "MultiArrayDimension")
+    l0, l1, n, c = _labels_and_sizes(chunk)
+    d0 = dim_cls()
+    d0.label, d0.size, d0.stride = l0, n, n * c
+    d1 = dim_cls()
+    d1.label, d1.size, d1.stride = l1, c, c
+    msg.layout.dim = [d0, d1]
+    msg.layout.data_offset = 0
+    data = array.array("d")
+    data.frombytes(chunk.wire_array().tobytes())
+    msg.data = data
+    return msg
+
+
+_MISSING = object()
+
+
+def _get(obj: Any, name: str, path: str):
+    if isinstance(obj, Mapping):
+        v = obj.get(name, _MISSING)
+    else:
+        v = getattr(obj, name, _MISSING)
+    if v is _MISSING:
+        raise MessageError(path, "<missing>", "a Float64MultiArray with this field")
+    return v
+
+
+def _as_uint(v: Any, path: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not (0 <= int(v) < 2 ** 32):
+        raise MessageError(path, v, "an unsigned 32-bit integer")
+    return int(v)
+
+
+def _as_float_array(data: Any, path: str) -> np.ndarray:
+    if isinstance(data, np.ndarray):
+        arr = data
+    elif isinstance(data, array.array):
+        if data.typecode != "d":
+            raise MessageError(path, f"array('{data.typecode}')", "float64 values")
+        arr = np.frombuffer(data, dtype=np.float64) if len(data) else np.empty(0)
+    elif isinstance(data, (bytes, str, Mapping)) or data is None:
+        raise MessageError(path, type(data).__name__, "a sequence of float64")
+    else:
+        try:
+            arr = np.asarray(data, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise MessageError(path, type(data).__name__, "a sequence of float64") from None
+    if arr.dtype != np.float64:
+        try:
+            arr = arr.astype(np.float64)
+        except (TypeError, ValueError):
+            raise MessageError(path, str(arr.dtype), "float64 values") from None
+    if arr.ndim != 1:
+        raise MessageError(path, f"array of shape {arr.shape}", "a flat sequence")
+    return arr
+
+
+def unpack_chunk(msg: Any) -> Chunk:
+    """Decode a Float64MultiArray (dict, rclpy/mcap_ros2/rosbags message object) into a Chunk.
+
+    Every deviation from the wire format raises MessageError naming the field.
+    """
+    layout = _get(msg, "layout", "layout")
+    dims = _get(layout, "dim", "layout.dim")
+    try:
+        dims = list(dims)
+    except TypeError:
+        raise MessageError("layout.dim", type(dims).__name__, "a list of 2 MultiArrayDimension") from None
+    if len(dims) != 2:
+        raise MessageError("layout.dim", f"{len(dims)} dimensions",
+                           "exactly 2: dim[0] 'sample', dim[1] 'channel'")
+    offset = _as_uint(_get(layout, "data_offset", "layout.data_offset"), "layout.data_offset")
+    if offset != 0:
+        raise MessageError("layout.data_offset", offset, "0")
+    l0 = _get(dims[0], "label", "layout.dim[0].label")
+    l1 = _get(dims[1], "label", "layout.dim[1].label")
+    fs, meta = parse_sample_label(l0)
+    channels, units = parse_channel_label(l1)
+    n = _as_uint(_get(dims[0], "size", "layout.dim[0].size"), "layout.dim[0].size")
+    c = _as_uint(_get(dims[1], "size", "layout.dim[1].size"), "layout.dim[1].size")
+    s0 = _as_uint(_get(dims[0], "stride", "layout.dim[0].stride"), "layout.dim[0].stride")
+    s1 = _as_uint(_get(dims[1], "stride", "layout.dim[1].stride"), "layout.dim[1].stride")
+    if c != len(channels) + 2:
+        raise MessageError("layout.dim[1].size", c,
+                           f"{len(channels) + 2} (the number of columns named in layout.dim[1].label)",
+                           "channel count mismatch")
+    if n < 1:
+        raise MessageError("layout.dim[0].size", n, "at least 1 sample")
+    if s1 != c:
+        raise MessageError("layout.dim[1].stride", s1, f"{c} (= dim[1].size, row-major)")
+    if s0 != n * c:
+        raise MessageError("layout.dim[0].stride", s0, f"{n * c} (= dim[0].size * dim[1].size)")
+    data = _as_float_array(_get(msg, "data", "data"), "data")
+    if data.size != n * c:
+        raise MessageError("data", f"{data.size} values", f"{n * c} (= dim[0].size * dim[1].size = {n} x {c})")
+    table = data.reshape(n, c)
+    idx = table[:, 0]
+    tt = table[:, 1]
+    if not np.all(np.isfinite(idx)):
+        k = int(np.flatnonzero(~np.isfinite(idx))[0])
+        raise MessageError(f"data[{k * c}] (sample_index of row {k})", float(idx[k]), "a finite integer")
+    first = float(idx[0])
+    if not (first.is_integer() and 0 <= first and first + n - 1 < MAX_EXACT_INDEX):
+        raise MessageError("data[0] (sample_index of row 0)", first, "an integer in [0, 2**53)")
+    expect = first + np.arange(n, dtype=np.float64)
+    bad = np.flatnonzero(idx != expect)
+    if bad.size:
+        k = int(bad[0])
+        raise MessageError(f"data[{k * c}] (sample_index of row {k})", float(idx[k]),
+                           f"{expect[k]:.0f} (consecutive indices within a chunk)")
+    if not np.all(np.isfinite(tt)):
+        k = int(np.flatnonzero(~np.isfinite(tt))[0])
+        raise MessageError(f"data[{k * c + 1}] (time of row {k})", float(tt[k]), "a finite time in seconds")
+    t0 = float(tt[0])
+    if n > 1:
+        ideal = t0 + np.arange(n, dtype=np.float64) / fs
+        tol = 1e-6 / fs + 8 * np.finfo(np.float64).eps * np.maximum(np.abs(ideal), 1.0)
+        bad = np.flatnonzero(np.abs(tt - ideal) > tol)
+        if bad.size:
+            k = int(bad[0])
+            raise MessageError(f"data[{k * c + 1}] (time of row {k})", float(tt[k]),
+                               f"time[0] + {k}/fs = {ideal[k]!r} (within 1e-6 sample periods)")
+    return Chunk(channels, units, fs, int(first), t0, table[:, 2:].copy(), meta)
+
+
+# --------------------------------------------------------------------------- CDR (raw bytes)
+
+_CDR_LE = b"\x00\x01\x00\x00"
+_U32 = struct.Struct("<I")
+
+
+def _cdr_string(s: str, pos: int) -> tuple[bytes, int]:
+    b = s.encode("utf-8") + b"\x00"
+    return _U32.pack(len(b)) + b, pos + 4 + len(b)
+
+
+def chunk_to_cdr(chunk: Chunk) -> bytes:
+    """Serialized CDR (little endian, XCDR1 as rmw_fastrtps/rosbag2 write it) of ``pack_chunk(chunk)``.
+
+    Byte-identical to what rclpy's ``serialize_message`` and mcap_ros2 produce, but numpy-fast.
+    """
+    l0, l1, n, c = _labels_and_sizes(chunk)
+    parts = [_CDR_LE, _U32.pack(2)]
+    pos = 4           # offset in the body after the dim count; CDR aligns relative to the body start
+    for label, size, stride in ((l0, n, n * c), (l1, c, c)):
+        pad = (-pos) % 4
+        parts.append(b"\x00" * pad)
+        pos += pad
+        b, pos = _cdr_string(label, pos)
+        parts.append(b)
+        pad = (-pos) % 4
+        parts.append(b"\x00" * pad + struct.pack("<II", size, stride))
+        pos += pad + 8
+    pad = (-pos) % 4
+    parts.append(b"\x00" * pad + struct.pack("<II", 0, n * c))   # data_offset, len(data)
+    pos += pad + 8
+    pad = (-pos) % 8
+    parts.append(b"\x00" * pad)
+    parts.append(chunk.wire_array().astype("<f8", copy=False).tobytes())
+    return b"".join(parts)
+
+
+class _Obj:
+    """Attribute bag for decoded messages (like mcap_ros2's decoded objects)."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+    def __repr__(self):
+        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.__dict__.items())})"
+
+
+def decode_float64_multiarray_cdr(buf: bytes | memoryview) -> _Obj:
+    """Decode CDR bytes of a Float64MultiArray into an attribute object (``data`` is a numpy view)."""
+    mv = memoryview(buf)
+    if len(mv) < 4:
+        raise MessageError("cdr", f"{len(mv)} bytes", "a CDR encapsulation header of 4 bytes")
+    kind = bytes(mv[:2])
+    if kind == b"\x00\x01":
+        endian = "<"
+    elif kind == b"\x00\x00":
+        endian = ">"
+    else:
+        raise MessageError("cdr.encapsulation", kind.hex(), "0001 (CDR_LE) or 0000 (CDR_BE)")
+    u32 = struct.Struct(endian + "I")
+    body = mv[4:]
+    pos = 0
+
+    def need(k: int, what: str):
+        if pos + k > len(body):
+            raise MessageError(f"cdr.{what}", f"{len(body)} body bytes", f"at least {pos + k}",
+                               "truncated message")
+
+    def align(a: int):
+        nonlocal pos
+        pos += (-pos) % a
+
+    need(4, "layout.dim.length")
+    ndim = u32.unpack_from(body, pos)[0]
+    pos += 4
+    if ndim > 64:
+        raise MessageError("layout.dim", f"{ndim} dimensions", "a small number (corrupt message?)")
+    dims = []
+    for i in range(ndim):
+        align(4)
+        need(4, f"layout.dim[{i}].label")
+        ln = u32.unpack_from(body, pos)[0]
+        pos += 4
+        need(ln, f"layout.dim[{i}].label")
+        raw = bytes(body[pos:pos + ln])
+        pos += ln
+        label = raw[:-1].decode("utf-8", "replace") if raw.endswith(b"\x00") else raw.decode("utf-8", "replace")
+        align(4)
+        need(8, f"layout.dim[{i}].size")
+        size, stride = struct.unpack_from(endian + "II", body, pos)
+        pos += 8
+        dims.append(_Obj(label=label, size=size, stride=stride))
+    align(4)
+    need(8, "layout.data_offset")
+    data_offset, count = struct.unpack_from(endian + "II", body, pos)
+    pos += 8
+    if count:
+        align(8)
+    need(8 * count, "data")
+    data = np.frombuffer(body, dtype=endian + "f8", count=count, offset=pos) if count else np.empty(0)
+    return _Obj(layout=_Obj(dim=dims, data_offset=data_offset), data=data)
+
+
+def chunk_from_cdr(buf: bytes | memoryview) -> Chunk:
+    """``unpack_chunk`` of serialized CDR bytes (e.g. from a raw subscription or an MCAP message)."""
+    return unpack_chunk(decode_float64_multiarray_cdr(buf))
+
+
+# --------------------------------------------------------------------------- keyphasor
+
+def keyphasor_indices(sample_index, shaft_angle_deg) -> np.ndarray:
+    """Sample indices at which a new shaft revolution starts (the once-per-rev keyphasor pulse).
+
+    Works for an unwrapped angle (revolution number ``floor(angle/360)`` increases)
+    and for an angle wrapped to [0, 360) (the angle drops by more than 180 deg).
+    """
+    idx = np.asarray(sample_index)
+    a = np.asarray(shaft_angle_deg, dtype=np.float64)
+    if a.size < 2:
+        return np.empty(0, dtype=np.int64)
+    da = np.diff(a)
+    wraps = da < -180.0
+    if np.any(wraps):
+        hit = np.flatnonzero(wraps) + 1
+    else:
+        rev = np.floor(a / 360.0)
+        hit = np.flatnonzero(np.diff(rev) > 0) + 1
+    return idx[hit].astype(np.int64)
+
+
+# --------------------------------------------------------------------------- stream checking
+
+@dataclass(frozen=True)
+class StreamEvent:
+    """One anomaly of a chunk stream.
+
+    kind: "gap" (samples [first_index, first_index+count) not received when a later
+    chunk arrived), "out_of_order" (count samples of an earlier gap arrived late),
+    "duplicate" (count samples received again), "fs_changed", "channels_changed".
+    """
+
+    kind: str
+    first_index: int
+    count: int
+    detail: str = ""
+
+
+class StreamChecker:
+    """Feed chunks in arrival order; reports gaps, duplicates, reordering and format changes.
+
+    >>> chk = StreamChecker()
+    >>> events = chk.feed(chunk)          # list of StreamEvent for this chunk
+    >>> chk.missing                       # [(start, stop), ...] still missing
+    """
+
+    def __init__(self, max_holes: int = 100_000):
+        self.max_holes = max_holes
+        self.events: list[StreamEvent] = []
+        self.next_index: int | None = None
+        self.first_index: int | None = None
+        self.fs: float | None = None
+        self.channels: tuple[tuple[str, ...], tuple[str, ...]] | None = None
+        self.n_chunks = 0
+        self.n_samples = 0
+        self.n_gaps = 0
+        self.n_duplicate_samples = 0
+        self.n_late_samples = 0
+        self.n_fs_changes = 0
+        self._holes: list[list[int]] = []        # sorted, disjoint [start, stop)
+
+    @property
+    def missing(self) -> list[tuple[int, int]]:
+        return [(a, b) for a, b in self._holes]
+
+    @property
+    def n_missing(self) -> int:
+        return sum(b - a for a, b in self._holes)
+
+    def _fill(self, lo: int, hi: int) -> int:
+        """Remove [lo, hi) from the holes; return the number of samples that were missing."""
+        filled = 0
+        out: list[list[int]] = []
+        for a, b in self._holes:
+            if b <= lo or a >= hi:
+                out.append([a, b])
+                continue
+            filled += min(b, hi) - max(a, lo)
+            if a < lo:
+                out.append([a, lo])
+            if b > hi:
+                out.append([hi, b])
+        self._holes = out
+        return filled
+
+    def feed(self, chunk: Chunk) -> list[StreamEvent]:
+        ev: list[StreamEvent] = []
+        a, b = chunk.first_index, chunk.end_index
+        if self.fs is not None and chunk.fs != self.fs:
+            self.n_fs_changes += 1
+            ev.append(StreamEvent("fs_changed", a, 0, f"sample rate {self.fs!r} -> {chunk.fs!r} Hz"))
+        self.fs = chunk.fs
+        layout = (chunk.channels, chunk.units)
+        if self.channels is not None and layout != self.channels:
+            ev.append(StreamEvent("channels_changed", a, 0, f"{self.channels} -> {layout}"))
+        self.channels = layout
+        if self.next_index is None:
+            self.first_index = a
+            self.next_index = b
+        else:
+            nxt = self.next_index
+            if a > nxt:
+                self.n_gaps += 1
+                self._holes.append([nxt, a])
+                if len(self._holes) > self.max_holes:
+                    self._holes.pop(0)
+                ev.append(StreamEvent("gap", nxt, a - nxt, f"samples {nxt}..{a - 1} missing"))
+            if a < nxt:
+                lo, hi = a, min(b, nxt)
+                late = self._fill(lo, hi)
+                dup = (hi - lo) - late
+                if late:
+                    self.n_late_samples += late
+                    ev.append(StreamEvent("out_of_order", lo, late,
+                                          f"chunk {a}..{b - 1} arrived after index {nxt - 1}"))
+                if dup:
+                    self.n_duplicate_samples += dup
+                    ev.append(StreamEvent("duplicate", lo, dup,
+                                          f"chunk {a}..{b - 1}: {dup} samples already received"))
+            if self.first_index is None or a < self.first_index:
+                self.first_index = a
+            self.next_index = max(nxt, b)
+        self.n_chunks += 1
+        self.n_samples += chunk.n
+        self.events.extend(ev)
+        return ev
+
+    def report(self) -> dict:
+        """JSON-friendly summary."""
+        return {
+            "chunks": self.n_chunks,
+            "samples": self.n_samples,
+            "first_index": self.first_index,
+            "last_index": None if self.next_index is None else self.next_index - 1,
+            "fs": self.fs,
+            "gaps": self.n_gaps,
+            "missing_samples": self.n_missing,
+            "missing": [[a, b - a] for a, b in self._holes],      # [start, count]
+            "out_of_order_samples": self.n_late_samples,
+            "duplicate_samples": self.n_duplicate_samples,
+            "fs_changes": self.n_fs_changes,
+            # fs changes are reported but are no data loss (angle sampling follows the shaft speed)
+            "ok": not self._holes and not self.n_duplicate_samples and not self.n_late_samples,
+        }

@@ -1,0 +1,128 @@
+"""Global matrices of the rotor: DOF map, assembly, supports, loads.
+
+Global DOF ``6 * node + k`` with k in [u, v, w, thx, thy, thz] (spec §0). The
+equation of motion on the free DOFs is
+
+    M q'' + (C + w Gt) q' + K q = F_g + F_u(t) + F_nl(q, q', t)
+
+with C = a M + b K (Rayleigh, :class:`~rotor_sim_node.model.config.Damping`),
+F_g the gravity load (y up, so weight is along -y) and F_u the unbalance at the
+disc (spec §3, "Unbalance").
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .beam import element_matrices, section
+from .config import RotorConfig
+from .disc import disc_matrices
+
+__all__ = ["U", "V", "W", "TX", "TY", "TZ", "RotorSystem", "assemble", "dof"]
+
+U, V, W, TX, TY, TZ = range(6)
+
+
+def dof(node: int, k: int) -> int:
+    """Global DOF index of component k (U..TZ) at a node."""
+    return 6 * node + k
+
+
+@dataclass
+class RotorSystem:
+    """Assembled matrices on the free DOFs plus the maps needed to use them."""
+
+    cfg: RotorConfig
+    M: np.ndarray
+    K: np.ndarray
+    Gt: np.ndarray          # skew gyroscopic matrix per unit spin speed (rad/s)
+    C: np.ndarray           # Rayleigh damping
+    F_gravity: np.ndarray   # static load on the free DOFs
+    free: np.ndarray        # global DOF index of each free DOF
+    K_element: np.ndarray   # 12x12 stiffness of one (uncracked) element
+    element_length: float
+
+    @property
+    def n(self) -> int:
+        return len(self.free)
+
+    def index(self, node: int, k: int) -> int:
+        """Position of global DOF (node, k) among the free DOFs (ValueError if constrained)."""
+        g = dof(node, k)
+        pos = np.searchsorted(self.free, g)
+        if pos >= len(self.free) or self.free[pos] != g:
+            raise ValueError(f"DOF {k} of node {node} is constrained")
+        return int(pos)
+
+    def element_dofs(self, e: int) -> np.ndarray:
+        """Free-DOF positions of element e's 12 DOFs (-1 where constrained)."""
+        out = np.full(12, -1)
+        for i, g in enumerate(range(6 * e, 6 * e + 12)):
+            pos = np.searchsorted(self.free, g)
+            if pos < len(self.free) and self.free[pos] == g:
+                out[i] = pos
+        return out
+
+    def expand(self, q: np.ndarray) -> np.ndarray:
+        """Full-length (6 x nodes) vector from a free-DOF vector (zeros at constraints)."""
+        full = np.zeros(6 * (self.cfg.shaft.n_elements + 1) if q.ndim == 1 else (6 * (self.cfg.shaft.n_elements + 1),) + q.shape[1:], dtype=q.dtype)
+        full[self.free] = q
+        return full
+
+    def damping_matrix(self, speed_rad_s: float) -> np.ndarray:
+        """C + w Gt at spin speed w."""
+        return self.C + speed_rad_s * self.Gt
+
+
+def _constrained(cfg: RotorConfig) -> set[int]:
+    last = cfg.shaft.n_elements
+    fixed = {dof(0, V), dof(0, W), dof(last, V), dof(last, W)}
+    for comp, where in ((U, cfg.bearings.axial), (TX, cfg.bearings.torsional)):
+        if where in ("drive", "both"):
+            fixed.add(dof(0, comp))
+        if where == "both":
+            fixed.add(dof(last, comp))
+    return fixed
+
+
+def assemble(cfg: RotorConfig) -> RotorSystem:
+    """Assemble M, K, Gt, C and the gravity load of the configured rotor."""
+    sh, dk = cfg.shaft, cfg.disc
+    ne = sh.n_elements
+    L = sh.length_m / ne
+    sec = section(sh.diameter_m, sh.youngs_modulus_pa, sh.poisson_ratio, sh.density_kg_m3, sh.kappa)
+    Me, Ke, Ge = element_matrices(sec, L)
+    nd = 6 * (ne + 1)
+    M = np.zeros((nd, nd))
+    K = np.zeros((nd, nd))
+    Gt = np.zeros((nd, nd))
+    for e in range(ne):
+        s = slice(6 * e, 6 * e + 12)
+        M[s, s] += Me
+        K[s, s] += Ke
+        Gt[s, s] += Ge
+    Md, Gd = disc_matrices(dk.mass_kg, dk.diametral_inertia_kg_m2, dk.polar_inertia_kg_m2)
+    s = slice(6 * dk.node, 6 * dk.node + 6)
+    M[s, s] += Md
+    Gt[s, s] += Gd
+
+    F = np.zeros(nd)
+    g = cfg.gravity.g_m_s2
+    if cfg.gravity.model in ("disc", "full"):
+        F[dof(dk.node, V)] -= dk.mass_kg * g
+    if cfg.gravity.model == "full":
+        q = -sec.rho * sec.A * g          # distributed load along y (N/m)
+        for e in range(ne):               # consistent load of a uniform load (exact for Nelson's element)
+            F[dof(e, V)] += q * L / 2
+            F[dof(e, TZ)] += q * L * L / 12
+            F[dof(e + 1, V)] += q * L / 2
+            F[dof(e + 1, TZ)] -= q * L * L / 12
+
+    fixed = _constrained(cfg)
+    free = np.array([i for i in range(nd) if i not in fixed])
+    ix = np.ix_(free, free)
+    Mf, Kf, Gf = M[ix], K[ix], Gt[ix]
+    a, b = cfg.damping.coefficients()
+    return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=a * Mf + b * Kf, F_gravity=F[free],
+                       free=free, K_element=Ke, element_length=L)

@@ -1,0 +1,352 @@
+"""Time integrators: full-order Newmark-beta and the reduced modal model.
+
+Both advance the same equation (see assembly.py) in steps of ``dt`` and emit
+one sample every ``steps_per_degree`` steps. Everything nonlinear enters as a
+*local force* on a handful of DOFs (``_kernels.local_forces``: unbalance, rub,
+crack), evaluated explicitly at a predictor, so the effective matrix is
+constant: the full model factors S = a0 M + a1 (C + w Gt) + K once (profile LU,
+no pivoting; S is dominated by a0 M), and the reduced model diagonalises the
+first-order system once.
+
+Newmark constants (standard form, e.g. Bathe, *Finite Element Procedures*, 9.2.4):
+a0 = 1/(beta dt^2), a1 = gamma/(beta dt), a2 = 1/(beta dt), a3 = 1/(2 beta) - 1,
+a4 = gamma/beta - 1, a5 = dt/2 (gamma/beta - 2).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg as sla
+
+from . import _kernels as kr
+from .assembly import TX, V, W, RotorSystem, assemble
+from .config import RotorConfig
+from .rub import rub_params
+
+__all__ = ["SimulationDiverged", "LocalForces", "FullIntegrator", "ReducedIntegrator", "make_integrator",
+           "OUT_CHANNELS"]
+
+OUT_CHANNELS = ("lateral_y_m", "lateral_z_m", "torsional_rad", "contact", "penetration_m",
+                "normal_force_n", "crack_open_fraction")
+
+
+class SimulationDiverged(RuntimeError):
+    """The integration produced non-finite values or left the physical range."""
+
+
+class LocalForces:
+    """The local coordinates and the state of the forces acting on them (unbalance, rub, crack).
+
+    Local coordinates y = Lambda q: [disc v, disc w, disc thx] and, with a crack,
+    the six deformations delta = T^T q_e of the cracked element (node 1 minus
+    node 2 with the l theta arms, spec §1.5). The forces conjugate to y act on the
+    free DOFs as Lambda^T f. ``lrp, lci, lval`` hold Lambda in CSR form.
+    """
+
+    def __init__(self, sys_: RotorSystem):
+        cfg = sys_.cfg
+        d = cfg.disc.node
+        rows = [[(sys_.index(d, V), 1.0)], [(sys_.index(d, W), 1.0)], [(sys_.index(d, TX), 1.0)]]
+        self.crack_on = bool(cfg.crack.enabled)
+        if self.crack_on:
+            L = sys_.element_length
+            e = sys_.element_dofs(cfg.crack_element)
+            for i in range(6):
+                terms = [(e[i], 1.0), (e[6 + i], -1.0)]
+                if i == 1:
+                    terms.append((e[11], L))       # delta_v = v1 - v2 + l thz2
+                if i == 2:
+                    terms.append((e[10], -L))      # delta_w = w1 - w2 - l thy2
+                rows.append([(int(j), c) for j, c in terms if j >= 0])
+        self.n = len(rows)
+        self.lrp = np.cumsum([0] + [len(r) for r in rows]).astype(np.int64)
+        self.lci = np.array([j for r in rows for j, _ in r], dtype=np.int64)
+        self.lval = np.array([c for r in rows for _, c in r], dtype=np.float64)
+        self.Lambda = np.zeros((self.n, sys_.n))
+        for i, r in enumerate(rows):
+            for j, c in r:
+                self.Lambda[i, j] += c
+        w = 2 * math.pi * cfg.speed_hz
+        ph = math.radians(cfg.unbalance.phase_deg)
+        self.ubp = np.array([cfg.disc.mass_kg * cfg.unbalance.eccentricity_m * w * w, w,
+                             math.cos(ph), math.sin(ph)])
+        self.rubp = rub_params(cfg)
+        self.ck = np.zeros(kr.OFF_TAB)
+        self.mask = np.zeros(1, dtype=np.bool_)
+        self.work = np.zeros(64)
+        self.tables = None
+        if self.crack_on:
+            self._attach_crack(cfg, sys_.element_length)
+        self.ql = np.zeros(self.n)
+        self.vl = np.zeros(self.n)
+        self.fl = np.zeros(self.n)
+        self.diag = np.zeros(4)
+
+    def _attach_crack(self, cfg, length: float) -> None:
+        """Pack the crack tables (crack.CrackTables) into the kernel's state; the crack starts closed."""
+        from .crack import CrackTables
+        t = CrackTables.from_config(cfg)
+        self.tables = t
+        nc = t.n_cells
+        orient = math.radians(cfg.crack.orientation_deg)
+        wt = 1.0 / (1.0 + np.abs(t.coef_my) + np.abs(t.coef_mz))
+        head = np.zeros(kr.OFF_GI)
+        head[[kr.P_COS, kr.P_SIN, kr.P_X, kr.P_L, kr.P_MARGIN, kr.P_NC]] = (
+            math.cos(orient), math.sin(orient), t.x, length, -1.0, nc)
+        w3 = np.concatenate([t.work.ravel(), t.g0.ravel(), t.h0.ravel()])
+        self.ck = np.concatenate([head, t.h0.ravel(), np.zeros(36),      # closed crack: G = G0, dH = 0
+                                  t.coef_my, t.coef_mz, t.area_weight, wt, t.ccell.ravel(), w3, np.zeros(144)])
+        self.mask = t.closed_mask()
+
+    def copy_crack_state(self, other: "LocalForces") -> None:
+        """Carry the crack's open cells and stiffness over from another instance (run-time rebuilds)."""
+        if self.crack_on and other.crack_on and other.mask.shape == self.mask.shape:
+            self.mask[:] = other.mask
+            self.ck[kr.OFF_GI:kr.OFF_TAB] = other.ck[kr.OFF_GI:kr.OFF_TAB]
+            self.ck[kr.P_OPEN] = other.ck[kr.P_OPEN]
+            self.ck[kr.P_MARGIN] = -1.0        # force a fresh mask test
+
+    def set_speed(self, w: float, m_e: float, phase_rad: float) -> None:
+        self.ubp[:] = (m_e * w * w, w, math.cos(phase_rad), math.sin(phase_rad))
+        self.rubp[6] = w
+
+    @property
+    def n_state(self) -> tuple[int, int, int]:
+        """(first, end) of the local coordinates and the number of disc velocities the active forces read."""
+        rub = bool(self.rubp[7])
+        if self.crack_on:
+            return (0 if rub else 3), self.n, (2 if rub else 0)
+        return (0, 2, 2) if rub else (0, 0, 0)
+
+    def args(self):
+        return (self.ubp, self.rubp, self.crack_on, self.ck, self.mask, self.work)
+
+    def evaluate(self, t: float, ql: np.ndarray, vl: np.ndarray) -> np.ndarray:
+        """Local forces for given local coordinates and velocities (start-up, tests)."""
+        self.ql[:] = ql
+        self.vl[:] = vl
+        w = self.ubp[1]
+        kr.local_forces(math.cos(w * t), math.sin(w * t), self.ql, self.vl, *self.args(), self.fl, self.diag)
+        return self.fl.copy()
+
+
+def _limit(cfg: RotorConfig) -> float:
+    """Displacement bound beyond which the run is declared diverged (100 x clearance with rub)."""
+    return 100.0 * cfg.rub.clearance_m if cfg.rub.enabled else 0.1 * cfg.shaft.length_m
+
+
+def _steady_unbalance(sys_: RotorSystem, lf: LocalForces, w: float) -> np.ndarray:
+    """Complex amplitude X of the linear steady response to the unbalance, q = Re(X e^{i w t})."""
+    n = sys_.n
+    F = np.zeros(n, dtype=complex)
+    ph = math.atan2(lf.ubp[3], lf.ubp[2])
+    F += lf.Lambda[0] * lf.ubp[0] * np.exp(1j * ph)
+    F += lf.Lambda[1] * lf.ubp[0] * np.exp(1j * ph) * (-1j)     # sin(wt + ph) = Re(-i e^{i(wt + ph)})
+    Z = sys_.K - w * w * sys_.M + 1j * w * sys_.damping_matrix(w)
+    return np.linalg.solve(Z, F)
+
+
+class _Base:
+    def __init__(self, cfg: RotorConfig, initial: str = "steady"):
+        if initial not in ("steady", "static"):
+            raise ValueError(f"initial = {initial!r} is invalid: allowed 'steady' or 'static'")
+        self.cfg = cfg
+        self.sys = assemble(cfg)
+        self.lf = LocalForces(self.sys)
+        self.w = 2 * math.pi * cfg.speed_hz
+        self.dt = cfg.dt_s
+        self.spd = cfg.integration.steps_per_degree
+        self.t = 0.0
+        self.limit = _limit(cfg)
+        self.q_static = np.linalg.solve(self.sys.K, self.sys.F_gravity)
+        X = _steady_unbalance(self.sys, self.lf, self.w) if initial == "steady" else np.zeros(self.sys.n, complex)
+        self.q0 = self.q_static + X.real
+        self.v0 = (1j * self.w * X).real
+
+    def _check(self, bad: int, out: np.ndarray, t_start: float):
+        if bad >= 0:
+            t_bad = t_start + (bad + 1) * self.spd * self.dt
+            raise SimulationDiverged(
+                f"integration diverged at t = {t_bad:.6f} s (sample {bad}): disc y = {out[bad, 0]!r} m, "
+                f"z = {out[bad, 1]!r} m, thx = {out[bad, 2]!r} rad; limit {self.limit:g} m "
+                f"({'100 x clearance' if self.cfg.rub.enabled else '0.1 x shaft length'}); try a smaller "
+                f"integration step (integration.steps_per_degree)")
+
+
+class FullIntegrator(_Base):
+    """All FE DOFs, Newmark-beta with constant effective matrix (spec §2.3 option 2)."""
+
+    def __init__(self, cfg: RotorConfig, initial: str = "steady"):
+        super().__init__(cfg, initial)
+        s = self.sys
+        n = s.n
+        # Work in a permuted order: lateral DOFs (v, w, thy, thz) node by node, then torsion,
+        # then axial. The blocks only couple through the local forces, so the profile of the
+        # effective matrix is 7 wide instead of 11.
+        comp = s.free % 6
+        node = s.free // 6
+        block = np.where(comp == TX, 1, np.where(comp == 0, 2, 0))
+        self.perm = np.lexsort((comp, node, block))
+        inv = np.empty(n, dtype=np.int64)
+        inv[self.perm] = np.arange(n)
+        self.lci = inv[self.lf.lci]
+        self.Lp = self.lf.Lambda[:, self.perm]
+        ix = np.ix_(self.perm, self.perm)
+        self.Mp, self.Kp, self.Fp = s.M[ix], s.K[ix], s.F_gravity[self.perm]
+        self.Dp = s.damping_matrix(self.w)[ix]
+        self.q = self.q0[self.perm].copy()
+        self.v = self.v0[self.perm].copy()
+        self._build()
+        # consistent initial acceleration: M a = F - D v - K q
+        f = self.Lp.T @ self.lf.evaluate(0.0, self.Lp @ self.q, self.Lp @ self.v)
+        self.a = np.linalg.solve(self.Mp, self.Fp + f - self.Dp @ self.v - self.Kp @ self.q)
+
+    def _build(self):
+        ig = self.cfg.integration
+        g, b, dt = ig.gamma, ig.beta, self.dt
+        self.coef = np.array([1 / (b * dt * dt), g / (b * dt), 1 / (b * dt), 1 / (2 * b) - 1,
+                              g / b - 1, dt / 2 * (g / b - 2), g])
+        S = self.coef[0] * self.Mp + self.coef[1] * self.Dp + self.Kp
+        n = S.shape[0]
+        bw = max(abs(i - j) for i, j in zip(*np.nonzero(S)))
+        if bw > kr.BAND or n <= kr.BAND:
+            raise ValueError(f"effective matrix half-bandwidth {bw} (n = {n}): the kernel needs <= {kr.BAND} "
+                             "and more than that many DOFs")
+        LU = S.copy()
+        kr.band_lu(LU)
+        p = kr.BAND
+        self.Lc = np.zeros((n, p))
+        self.Uc = np.zeros((n, p))
+        for k in range(p):
+            i = np.arange(n - 1 - k)
+            self.Lc[i, k] = LU[i + 1 + k, i]
+            i = np.arange(1 + k, n)
+            self.Uc[i, k] = LU[i - 1 - k, i]
+        self.dinv = 1.0 / np.diag(LU).copy()
+
+        def dia(A):
+            out = np.zeros((2 * p + 1, n))
+            for d in range(2 * p + 1):
+                for i in range(n):
+                    j = i + d - p
+                    if 0 <= j < n:
+                        out[d, i] = A[i, j]
+            return out
+        self.Md, self.Dd = dia(self.Mp), dia(self.Dp)
+        self.y1 = np.zeros(n + 2 * p)
+        self.y2 = np.zeros(n + 2 * p)
+        self.rhs = np.zeros(n)
+
+    def advance(self, n_samples: int) -> np.ndarray:
+        """Integrate n_samples x steps_per_degree steps; returns (n_samples, 7) per OUT_CHANNELS."""
+        out = np.zeros((n_samples, len(OUT_CHANNELS)))
+        lf = self.lf
+        t_start = self.t
+        bad = kr.full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a, self.Lc,
+                          self.Uc, self.dinv, self.Md, self.Dd, self.Fp, lf.lrp, self.lci, lf.lval, *lf.args(), lf.ql, lf.vl,
+                          lf.fl, lf.diag, self.y1, self.y2, self.rhs, out, self.limit)
+        self.t = t_start + n_samples * self.spd * self.dt
+        self._check(bad, out, t_start)
+        return out
+
+    def state(self):
+        """Physical state (q, v) on the free DOFs (assembly order)."""
+        q = np.empty_like(self.q)
+        v = np.empty_like(self.v)
+        q[self.perm] = self.q
+        v[self.perm] = self.v
+        return q, v
+
+
+class ReducedIntegrator(_Base):
+    """Kept complex modes plus static correction at the local DOFs (trapezoidal = Newmark 1/2, 1/4)."""
+
+    def __init__(self, cfg: RotorConfig, initial: str = "steady", n_modes: int | None = None):
+        ig = cfg.integration
+        if abs(ig.gamma - 0.5) > 1e-15 or abs(ig.beta - 0.25) > 1e-15:
+            raise ValueError(f"integration.gamma, beta = {ig.gamma}, {ig.beta}: the reduced model needs "
+                             "the average-acceleration rule gamma = 0.5, beta = 0.25; use model 'full'")
+        super().__init__(cfg, initial)
+        self.n_modes = ig.n_modes if n_modes is None else n_modes
+        self._build()
+        x = np.concatenate([self.q0 - self.q_static, self.v0])
+        self._set_state(x)
+
+    def _build(self):
+        s, n, lf = self.sys, self.sys.n, self.lf
+        D = s.damping_matrix(self.w)
+        Minv = np.linalg.inv(s.M)
+        H = np.zeros((2 * n, 2 * n))
+        H[:n, n:] = np.eye(n)
+        H[n:, :n] = -Minv @ s.K
+        H[n:, n:] = -Minv @ D
+        lam, X = sla.eig(H)
+        Xinv = np.linalg.inv(X)
+        # one of each conjugate pair (Im > 0) plus real modes, lowest |lambda| first
+        keep = [k for k in np.argsort(np.abs(lam)) if lam[k].imag > 0 or lam[k].imag == 0]
+        self.all_modes = len(keep)
+        keep = keep[: min(self.n_modes, len(keep))]
+        self.keep = np.array(keep)
+        self.lam = lam[self.keep]
+        wgt = np.where(self.lam.imag > 0, 2.0, 1.0)
+        Lam = lf.Lambda
+        B = np.zeros((2 * n, lf.n))
+        B[n:, :] = Minv @ Lam.T
+        P = (Xinv @ B)[self.keep]                       # (nm, nl)
+        Xq = (Lam @ X[:n][:, self.keep]).T              # (nm, nl) local coordinates
+        Xv = (Lam[:2] @ X[n:][:, self.keep]).T          # (nm, 2) disc v, w velocities
+        dt = self.dt
+        A = (1 + self.lam * dt / 2) / (1 - self.lam * dt / 2)
+        Bm = (dt / 2) / (1 - self.lam * dt / 2)
+        Kinv_loc = Lam @ np.linalg.solve(s.K, Lam.T)
+        kept_static = np.einsum("m,mi,mj->ij", wgt, Xq, -P / self.lam[:, None]).real
+        self.Rres = np.ascontiguousarray(Kinv_loc - kept_static)
+        self.X, self.Xinv, self.wgt = X, Xinv, wgt
+        self.Ar, self.Ai = A.real.copy(), A.imag.copy()
+        self.Br, self.Bi = Bm.real.copy(), Bm.imag.copy()
+        c = np.ascontiguousarray
+        self.PrT, self.PiT = c(P.real.T), c(P.imag.T)                     # (nl, nm)
+        self.XrT, self.XiT = c((wgt[:, None] * Xq).real.T), c((wgt[:, None] * Xq).imag.T)
+        self.VrT, self.ViT = c((wgt[:, None] * Xv).real.T), c((wgt[:, None] * Xv).imag.T)
+        self.mw = np.zeros((6, len(self.keep)))
+        self.qs = Lam @ self.q_static
+        self.fprev = np.zeros((2, lf.n))
+
+    def _set_state(self, x: np.ndarray):
+        """Project a physical state (dynamic part, static offset removed) onto the kept modes."""
+        z = (self.Xinv @ x)[self.keep]
+        self.zr, self.zi = z.real.copy(), z.imag.copy()
+        lf = self.lf
+        n = self.sys.n
+        ql = lf.Lambda @ (self.q_static + x[:n])
+        f = lf.evaluate(self.t, ql, lf.Lambda @ x[n:])
+        self.fprev = np.vstack([f, f])
+        g = f @ self.PrT + 1j * (f @ self.PiT)
+        self.gr, self.gi = g.real.copy(), g.imag.copy()
+
+    def physical_state(self) -> np.ndarray:
+        """[q; v] dynamic part (static offset removed) rebuilt from the kept modes."""
+        return (self.X[:, self.keep] @ (self.wgt * (self.zr + 1j * self.zi))).real
+
+    def advance(self, n_samples: int) -> np.ndarray:
+        out = np.zeros((n_samples, len(OUT_CHANNELS)))
+        lf = self.lf
+        t_start = self.t
+        bad = kr.reduced_run(n_samples, self.spd, self.t, self.dt, self.zr, self.zi, self.Ar, self.Ai,
+                             self.Br, self.Bi, self.PrT, self.PiT, self.XrT, self.XiT, self.VrT, self.ViT,
+                             self.qs, self.Rres, *lf.n_state, *lf.args(), lf.ql, lf.vl, lf.fl,
+                             self.fprev, lf.diag, self.gr, self.gi, self.mw, out, self.limit)
+        self.t = t_start + n_samples * self.spd * self.dt
+        self._check(bad, out, t_start)
+        return out
+
+
+def make_integrator(cfg: RotorConfig, model: str | None = None, initial: str = "steady"):
+    """The integrator for ``model`` ("full" or "reduced"; default: cfg.integration.model)."""
+    model = cfg.integration.model if model is None else model
+    if model == "full":
+        return FullIntegrator(cfg, initial)
+    if model == "reduced":
+        return ReducedIntegrator(cfg, initial)
+    raise ValueError(f"model = {model!r} is invalid: allowed 'full' or 'reduced'")

@@ -1,0 +1,196 @@
+"""Batch and streaming simulation of the configured rotor.
+
+Both start from the static equilibrium under gravity plus the linear steady
+unbalance response (``initial="steady"``; ``"static"`` starts from rest at the
+static equilibrium), discard ``integration.warmup_revolutions`` and then emit one
+sample per shaft degree (fs = 360 x speed).
+
+    res = run(cfg, revolutions=4)               # Result of numpy arrays
+    s = Stream(cfg); chunk = s.next(90)         # dict of arrays, state kept between calls
+
+Channels: ``time_s``, ``shaft_angle_deg`` (unwrapped, continuing across chunks),
+``lateral_y_m``, ``lateral_z_m`` (disc centre from the bearing centre line, y up),
+``torsional_rad`` (twist at the disc relative to rigid rotation), ``contact``
+(bool: the disc touched the stator during the sample interval),
+``crack_open_fraction``, and in the batch result also ``penetration_m``
+(e_r - clearance, negative when clear) and ``normal_force_n``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import ConfigError, RotorConfig
+from .newmark import OUT_CHANNELS, SimulationDiverged, make_integrator
+
+__all__ = ["Result", "run", "Stream", "SimulationDiverged", "CHANNELS"]
+
+CHANNELS = ("time_s", "shaft_angle_deg", "lateral_y_m", "lateral_z_m", "torsional_rad", "contact",
+            "crack_open_fraction")
+
+
+@dataclass
+class Result:
+    """Output of :func:`run`: one sample per degree after the warm-up."""
+
+    time_s: np.ndarray
+    shaft_angle_deg: np.ndarray
+    lateral_y_m: np.ndarray
+    lateral_z_m: np.ndarray
+    torsional_rad: np.ndarray
+    contact: np.ndarray
+    crack_open_fraction: np.ndarray
+    penetration_m: np.ndarray
+    normal_force_n: np.ndarray
+    sample_rate_hz: float
+    config: RotorConfig = field(repr=False)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The channels as a dict (what ``rotor-hht simulate`` writes to .npz)."""
+        return {k: getattr(self, k) for k in CHANNELS + ("penetration_m", "normal_force_n")}
+
+
+def _progress(total: int, enabled: bool, desc: str):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, unit="rev", desc=desc, mininterval=0.5)
+
+
+def _check_revolutions(revolutions) -> float:
+    if isinstance(revolutions, bool) or not isinstance(revolutions, (int, float)) or not math.isfinite(revolutions) \
+            or revolutions <= 0:
+        raise ConfigError(f"revolutions = {revolutions!r} is invalid: allowed a finite number > 0")
+    if abs(revolutions * 360 - round(revolutions * 360)) > 1e-9:
+        raise ConfigError(f"revolutions = {revolutions!r} is invalid: allowed a whole number of degrees (k / 360)")
+    return float(revolutions)
+
+
+def run(cfg: RotorConfig, revolutions: float = 4, model: str | None = None, progress: bool = False,
+        initial: str = "steady") -> Result:
+    """Simulate ``revolutions`` after the warm-up; ``model`` "full" or "reduced" (default from cfg)."""
+    revolutions = _check_revolutions(revolutions)
+    integ = make_integrator(cfg, model, initial)
+    warm = int(round(cfg.integration.warmup_revolutions * 360))
+    n = int(round(revolutions * 360))
+    bar = _progress(int(math.ceil((warm + n) / 360)), progress and (warm + n) > 360 * 40, "simulate")
+    block = 360
+    done = 0
+    while done < warm:
+        k = min(block, warm - done)
+        integ.advance(k)
+        done += k
+        if bar:
+            bar.update(k / 360)
+    outs = []
+    done = 0
+    while done < n:
+        k = min(block, n - done)
+        outs.append(integ.advance(k))
+        done += k
+        if bar:
+            bar.update(k / 360)
+    if bar:
+        bar.close()
+    out = np.concatenate(outs)
+    idx = np.arange(1, n + 1)
+    t = (warm + idx) * integ.spd * integ.dt
+    ang = idx * 1.0   # degrees since the end of the warm-up; sample k is at k degrees
+    o = {c: out[:, i] for i, c in enumerate(OUT_CHANNELS)}
+    return Result(time_s=t, shaft_angle_deg=ang - 1.0, lateral_y_m=o["lateral_y_m"], lateral_z_m=o["lateral_z_m"],
+                  torsional_rad=o["torsional_rad"], contact=o["contact"] > 0.5,
+                  crack_open_fraction=o["crack_open_fraction"], penetration_m=o["penetration_m"],
+                  normal_force_n=o["normal_force_n"], sample_rate_hz=cfg.sample_rate_hz, config=cfg)
+
+
+class Stream:
+    """Streaming simulator: ``next(n)`` returns the next n samples and keeps the state.
+
+    ``model``: "reduced" (default for streaming) or "full". The warm-up runs on
+    construction (or on the first ``next`` if ``lazy``). Sample indices count
+    from 0 at the end of the warm-up and never repeat.
+    """
+
+    def __init__(self, cfg: RotorConfig, model: str = "reduced", initial: str = "steady", lazy: bool = False):
+        self.cfg = cfg
+        self.model = model
+        self._integ = make_integrator(cfg, model, initial)
+        self.sample_index = 0
+        self._angle_deg = 0.0           # shaft angle of the next sample (unwrapped)
+        self._t_out = 0.0               # time of the next sample, from the end of the warm-up
+        self._warm = int(round(cfg.integration.warmup_revolutions * 360))
+        if not lazy:
+            self._warmup()
+
+    def _warmup(self):
+        while self._warm > 0:
+            k = min(360, self._warm)
+            self._integ.advance(k)
+            self._warm -= k
+        self._t0 = self._integ.t
+
+    @property
+    def sample_rate_hz(self) -> float:
+        return 360.0 * self.cfg.speed_hz
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the next sample (s since the end of the warm-up)."""
+        return self._t_out
+
+    def next(self, n: int) -> dict[str, np.ndarray]:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"n = {n!r} is invalid: allowed an integer >= 1")
+        self._warmup()
+        out = self._integ.advance(int(n))
+        per = 1.0 / self.sample_rate_hz
+        k = np.arange(n)
+        chunk = {
+            "sample_index": self.sample_index + k.astype(np.int64),
+            "time_s": self._t_out + k * per,
+            "shaft_angle_deg": self._angle_deg + k * 1.0,
+            "lateral_y_m": out[:, 0].copy(),
+            "lateral_z_m": out[:, 1].copy(),
+            "torsional_rad": out[:, 2].copy(),
+            "contact": out[:, 3] > 0.5,
+            "crack_open_fraction": out[:, 6].copy(),
+        }
+        self.sample_index += n
+        self._t_out += n * per
+        self._angle_deg += n
+        return chunk
+
+    def _rebuild(self, **changes):
+        """Apply config changes that keep the model's structure, carrying the physical state over."""
+        from .newmark import FullIntegrator
+        old = self._integ
+        cfg = self.cfg.replace(**changes)
+        new = make_integrator(cfg, self.model, "static")
+        new.t = old.t * old.w / new.w
+        if isinstance(old, FullIntegrator):
+            q, v = old.state()
+            new.q[:] = q[new.perm]
+            new.v[:] = v[new.perm]
+            new.a[:] = np.linalg.solve(new.Mp, new.Fp - new.Dp @ new.v - new.Kp @ new.q
+                                       + new.Lp.T @ new.lf.evaluate(0.0, new.Lp @ new.q, new.Lp @ new.v))
+        else:
+            new._set_state(old.physical_state())
+        new.lf.copy_crack_state(old.lf)
+        new.t = old.t * old.w / new.w        # the shaft angle w t carries on
+        self.cfg = cfg
+        self._integ = new
+
+    def set_speed(self, speed_hz: float) -> None:
+        """Change the spin speed; the sample rate follows (one sample per degree)."""
+        self._rebuild(speed_hz=speed_hz)
+
+    def set_clearance(self, clearance_m: float) -> None:
+        self._rebuild(**{"rub.clearance_m": clearance_m})
+
+    def set_unbalance(self, eccentricity_m: float, phase_deg: float | None = None) -> None:
+        ch = {"unbalance.eccentricity_m": eccentricity_m}
+        if phase_deg is not None:
+            ch["unbalance.phase_deg"] = phase_deg
+        self._rebuild(**ch)
