@@ -46,7 +46,7 @@
       clearance_m: 0.000107
       stator_stiffness_n_m: 350000000.0
       friction: 0.2
-      offset_y_m: 0.0
+      offset_y_m: 5.0e-07
       offset_z_m: 0.0
     integration:
       gamma: 0.5

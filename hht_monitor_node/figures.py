@@ -137,8 +137,10 @@ def four_panel_figure(signal, fs: float, f_rot: float, out, *, unit: str = "m", 
     for p in peaks:
         ax.annotate(p.label, (p.order, p.amplitude * k), xytext=(0, 3), textcoords="offset points",
                     ha="center", va="bottom", fontsize=8, color="k" if p.synchronous else "tab:red")
-    ax.set(xlim=(0, o_top), ylim=(0, 1.15 * top if top > 0 else 1), xlabel="frequency (orders of rotation, f / f_rot)",
-           ylabel=f"amplitude ({uname})", title=f"(b) FFT ({'' if window == 'boxcar' else 'Hann window; '}red: non-synchronous peaks)")
+    note = "" if window == "boxcar" else "Hann window; "
+    ax.set(xlim=(0, o_top), ylim=(0, 1.15 * top if top > 0 else 1),
+           xlabel="frequency (orders of rotation, f / f_rot)", ylabel=f"amplitude ({uname})",
+           title=f"(b) FFT ({note}red: non-synchronous peaks)")
     ax.set_xticks(np.arange(0, o_top + 0.5, _tick_step(o_top)))
     sec = ax.secondary_xaxis("top", functions=(lambda o: o * f_rot, lambda h: h / f_rot))
     sec.set_xlabel("frequency (Hz)")
@@ -206,27 +208,30 @@ def _order_axis(ax, fs: float, f_rot: float, f_top: float) -> None:
 def orbit_figure(y, z, out, *, unit: str = "m", title: str = "", clearance: float | None = None,
                  stator_centre: tuple[float, float] = (0.0, 0.0)) -> Figure:
     """Orbit of the lateral pair: vertical ``y`` against horizontal ``z`` (from the bearing centre
-    line, the origin); optional clearance circle of radius ``clearance`` about ``stator_centre`` (y, z)."""
+    line). The view is zoomed on the orbit; the clearance circle of radius ``clearance`` about
+    ``stator_centre`` (y, z) is drawn where it passes through that view."""
     yv = check_signal(y, "y", min_len=2)
     zv = check_signal(z, "z", min_len=2)
     if yv.size != zv.size:
         raise ValueError(f"y has {yv.size} samples but z has {zv.size}: allowed equal lengths")
-    ref = np.r_[yv, zv, [clearance] if clearance else []]
-    k, uname = scaled_unit(ref, unit)
+    k, uname = scaled_unit(np.r_[yv, zv], unit)
     fig = Figure(figsize=(6.4, 6.2), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
-    if clearance:
-        th = np.linspace(0, 2 * np.pi, 361)
-        cy, cz = stator_centre
-        ax.plot((cz + clearance * np.cos(th)) * k, (cy + clearance * np.sin(th)) * k, "--", color="0.5", lw=1,
-                label=f"clearance {clearance * k:.3g} {uname}")
-    ax.plot(zv * k, yv * k, color="k", lw=0.9, label="orbit")
+    ax.plot(zv * k, yv * k, color="k", lw=1.0, label="orbit")
     ax.plot(zv[0] * k, yv[0] * k, "o", color="tab:red", ms=5, label="start")
     i = min(len(zv) - 1, max(1, len(zv) // 90))
     ax.annotate("", xy=(zv[i] * k, yv[i] * k), xytext=(zv[0] * k, yv[0] * k),
                 arrowprops={"arrowstyle": "->", "color": "tab:red"})
-    ax.plot(0, 0, "+", color="0.4", ms=10)
-    ax.set_aspect("equal", adjustable="datalim")
+    half = 0.6 * max(np.ptp(yv), np.ptp(zv), 1e-3 * max(np.abs(yv).max(), np.abs(zv).max(), 1e-30))
+    cz, cy = 0.5 * (zv.min() + zv.max()), 0.5 * (yv.min() + yv.max())
+    ax.set_xlim((cz - half) * k, (cz + half) * k)             # a square view centred on the orbit
+    ax.set_ylim((cy - half) * k, (cy + half) * k)
+    if clearance:
+        cy, cz = stator_centre
+        th = np.linspace(0, 2 * np.pi, 20001)
+        ax.plot((cz + clearance * np.cos(th)) * k, (cy + clearance * np.sin(th)) * k, "--", color="0.45",
+                lw=1.2, label=f"stator (clearance {clearance * k:.3g} {uname})", scalex=False, scaley=False)
+    ax.set_aspect("equal", adjustable="box")
     ax.set(xlabel=f"horizontal z ({uname})", ylabel=f"vertical y ({uname})", title=title or "orbit")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")

@@ -40,6 +40,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -364,7 +365,7 @@ def main(args=None, *, stream_factory: Callable | None = None) -> int:
         return 0
     try:
         rclpy.init(args=argv)
-    except Exception as exc:     # _rclpy.RCLError: e.g. a params file that does not parse
+    except _rclpy.RCLError as exc:     # e.g. a params file that does not parse
         print(f"rotor_sim_node: error: cannot start ROS 2: {str(exc).strip()}", file=sys.stderr)
         return 2
     node = None
@@ -374,6 +375,10 @@ def main(args=None, *, stream_factory: Callable | None = None) -> int:
         rclpy.spin_until_future_complete(node, node.done)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except _rclpy.RCLError:
+        if rclpy.ok():
+            raise
+        # SIGINT / SIGTERM shut the context down while a callback was publishing: a clean stop
     except (ConfigError, ParameterException) as exc:
         print(f"rotor_sim_node: error: invalid parameter: {exc}", file=sys.stderr)
         code = 2

@@ -123,9 +123,9 @@ def emd(signal, *, method: str = "emd", max_imf: int = -1, spline_kind: str = "c
         base.emd(s, t, max_imf=max_imf)
         imfs, _ = base.get_imfs_and_residue()
     elif method == "eemd":
-        ens = EEMD(trials=trials, noise_width=noise_width, ext_EMD=base, parallel=False)
+        ens = EEMD(trials=trials, noise_width=noise_width, ext_EMD=base, parallel=False, separate_trends=True)
         ens.noise_seed(seed)
-        imfs = ens.eemd(s, t, max_imf=max_imf)
+        imfs = ens.eemd(s, t, max_imf=max_imf)[:-1]   # the last row is the mean trend
     else:
         ens = CEEMDAN(trials=trials, epsilon=epsilon, ext_EMD=base, parallel=False)
         ens.noise_seed(seed)

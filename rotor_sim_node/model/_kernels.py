@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._crack_kernels import crack_delta_stiffness, crack_mask, open_fraction
+from ._crack_kernels import crack_delta_stiffness, open_fraction
 from .rub import rub_force
 
 # diag output slots written by local_forces
@@ -93,7 +93,8 @@ def band_solve(Lc, Uc, dinv, b):
 
 
 # layout of the packed crack state ``ck`` (one float64 array, see newmark.LocalForces)
-P_COS, P_SIN, P_X, P_OPEN, P_L, P_MARGIN, P_N0, P_MY0, P_MZ0, P_TESTS, P_CHANGES, P_NC = range(12)
+P_COS, P_SIN, P_X, P_OPEN, P_L, P_MARGIN, P_N0, P_MY0, P_MZ0, P_TESTS, P_CHANGES, P_NC, P_OFFBLK = range(13)
+CELLS_PER_BLOCK = 16
 OFF_GI, OFF_DH, OFF_TAB = 24, 60, 96
 
 
@@ -198,23 +199,51 @@ def crack_force(c0, s0, ql, fl, work, ck, mask):
 
 @njit(cache=True, error_model="numpy")
 def _crack_retest(N, My, Mz, ck, mask):
-    """Re-test the open cells at resultants (N, My, Mz); rebuild G^-1 and dH if any cell flipped."""
+    """Re-test the open cells at resultants (N, My, Mz); rebuild G^-1 and dH if any cell flipped.
+
+    The cells are grouped in blocks of CELLS_PER_BLOCK, each with its own reference
+    resultants S_b and margin m_b = min over its cells of |val_j| / (1 + |coef_my_j| + |coef_mz_j|),
+    val_j = N + coef_my_j My + coef_mz_j Mz: while |S - S_b|_inf < m_b no cell of block b can
+    change sign (|d val_j| <= |dS|_inf (1 + |coef_my_j| + |coef_mz_j|)). Only blocks past their
+    margin are rescanned. The global margin (ck[P_MARGIN], about ck[P_N0..P_MZ0]) is
+    min_b (m_b - |S - S_b|_inf), so the per-step test in crack_force implies every block's.
+    """
     nc = mask.shape[0]
     ck[P_TESTS] += 1.0
-    tab = ck[OFF_TAB:OFF_TAB + 4 * nc].reshape((4, nc))
-    cmy = tab[0]
-    cmz = tab[1]
-    wt = tab[3]
-    margin = 1e300
-    for j in range(nc):
-        m = abs(N + cmy[j] * My + cmz[j] * Mz) * wt[j]
-        if m < margin:
-            margin = m
-    ck[P_MARGIN] = margin
+    o_my = OFF_TAB
+    o_mz = OFF_TAB + nc
+    o_wt = OFF_TAB + 3 * nc
+    ob = int(ck[P_OFFBLK])
+    nb = (nc + CELLS_PER_BLOCK - 1) // CELLS_PER_BLOCK
+    changed = 0
+    gmargin = 1e300
+    for b in range(nb):
+        o = ob + 4 * b
+        moved = max(abs(N - ck[o]), max(abs(My - ck[o + 1]), abs(Mz - ck[o + 2])))
+        if not (moved < ck[o + 3]):
+            margin = 1e300
+            for j in range(b * CELLS_PER_BLOCK, min(nc, (b + 1) * CELLS_PER_BLOCK)):
+                val = N + ck[o_my + j] * My + ck[o_mz + j] * Mz     # as _crack_kernels.crack_mask
+                op = val > 0.0
+                if op != mask[j]:
+                    mask[j] = op
+                    changed += 1
+                m = abs(val) * ck[o_wt + j]
+                if m < margin:
+                    margin = m
+            ck[o] = N
+            ck[o + 1] = My
+            ck[o + 2] = Mz
+            ck[o + 3] = margin
+            moved = 0.0
+        rest = ck[o + 3] - moved
+        if rest < gmargin:
+            gmargin = rest
+    ck[P_MARGIN] = gmargin
     ck[P_N0] = N
     ck[P_MY0] = My
     ck[P_MZ0] = Mz
-    if crack_mask(N, My, Mz, cmy, cmz, mask) > 0:
+    if changed > 0:
         ck[P_CHANGES] += 1.0
         o = OFF_TAB + 4 * nc
         ccell = ck[o:o + 11 * nc].reshape((nc, 11))
@@ -226,7 +255,7 @@ def _crack_retest(N, My, Mz, ck, mask):
             for j in range(6):
                 ck[OFF_DH + 6 * i + j] = w3[0, i, j]
                 ck[OFF_GI + 6 * i + j] = w3[3, i, j]
-        ck[P_OPEN] = open_fraction(mask, tab[2])
+        ck[P_OPEN] = open_fraction(mask, ck[OFF_TAB + 2 * nc:OFF_TAB + 3 * nc])
 
 
 @njit(cache=True, error_model="numpy")

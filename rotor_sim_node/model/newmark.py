@@ -95,8 +95,13 @@ class LocalForces:
         head[[kr.P_COS, kr.P_SIN, kr.P_X, kr.P_L, kr.P_MARGIN, kr.P_NC]] = (
             math.cos(orient), math.sin(orient), t.x, length, -1.0, nc)
         w3 = np.concatenate([t.work.ravel(), t.g0.ravel(), t.h0.ravel()])
-        self.ck = np.concatenate([head, t.h0.ravel(), np.zeros(36),      # closed crack: G = G0, dH = 0
-                                  t.coef_my, t.coef_mz, t.area_weight, wt, t.ccell.ravel(), w3, np.zeros(144)])
+        nb = -(-nc // kr.CELLS_PER_BLOCK)
+        blocks = np.zeros((nb, 4))
+        blocks[:, 3] = -1.0                    # every block is tested at the first step
+        body = [t.h0.ravel(), np.zeros(36),    # closed crack: G = G0, dH = 0
+                t.coef_my, t.coef_mz, t.area_weight, wt, t.ccell.ravel(), w3, np.zeros(144)]
+        head[kr.P_OFFBLK] = kr.OFF_GI + sum(len(b) for b in body)
+        self.ck = np.concatenate([head] + body + [blocks.ravel()])
         self.mask = t.closed_mask()
 
     def copy_crack_state(self, other: "LocalForces") -> None:
@@ -105,7 +110,7 @@ class LocalForces:
             self.mask[:] = other.mask
             self.ck[kr.OFF_GI:kr.OFF_TAB] = other.ck[kr.OFF_GI:kr.OFF_TAB]
             self.ck[kr.P_OPEN] = other.ck[kr.P_OPEN]
-            self.ck[kr.P_MARGIN] = -1.0        # force a fresh mask test
+            self.ck[kr.P_MARGIN] = -1.0        # force a fresh mask test (blocks start at -1 too)
 
     def set_speed(self, w: float, m_e: float, phase_rad: float) -> None:
         self.ubp[:] = (m_e * w * w, w, math.cos(phase_rad), math.sin(phase_rad))

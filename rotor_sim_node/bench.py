@@ -1,0 +1,151 @@
+"""Speed benchmark of the simulator (``rotor-hht bench``): a command that prints figures, not a test.
+
+Per case and model: the real-time factor (simulated seconds per wall-clock
+second) at the configured step on one core, after warm-up and compilation; the
+reduced model's RMS difference from the full order over four steady
+revolutions (relative to the RMS of the full order's dynamic part); for cases
+that rub, the largest difference in the per-revolution contact windows. Also
+the peak memory of a 100-revolution batch run and the time a fresh process
+needs to its first sample (compiled code cached).
+"""
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from .model.config import CASES, RotorConfig, preset
+from .model.newmark import make_integrator
+from .model.simulate import run
+
+__all__ = ["bench", "format_report", "contact_windows"]
+
+_CHANNELS = ("lateral_y_m", "lateral_z_m", "torsional_rad")
+
+
+def _one_core() -> None:
+    try:
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    except (AttributeError, OSError):
+        pass
+    try:
+        import numba
+        numba.set_num_threads(1)
+    except Exception:
+        pass
+
+
+def _rtf(cfg: RotorConfig, model: str, repeats: int, revolutions: float = 2.0) -> float:
+    integ = make_integrator(cfg, model)
+    integ.advance(36)                   # compile (or load from cache) and settle
+    n = int(revolutions * 360)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        integ.advance(n)
+        best = min(best, time.perf_counter() - t0)
+    return (n / cfg.sample_rate_hz) / best
+
+
+def contact_windows(contact: np.ndarray) -> list:
+    """Per revolution (360 samples): (first, last) contact angle in degrees, or None."""
+    out = []
+    for r in range(len(contact) // 360):
+        idx = np.nonzero(contact[r * 360:(r + 1) * 360])[0]
+        out.append((int(idx[0]), int(idx[-1])) if len(idx) else None)
+    return out
+
+
+def _window_diff(a, b) -> float | None:
+    d = 0.0
+    for x, y in zip(a, b):
+        if (x is None) != (y is None):
+            return float("inf")
+        if x is not None:
+            d = max(d, abs(x[0] - y[0]), abs(x[1] - y[1]))
+    return d
+
+
+def _accuracy(cfg: RotorConfig) -> dict:
+    full = run(cfg, 4, model="full")
+    red = run(cfg, 4, model="reduced")
+    err = {}
+    for ch in _CHANNELS:
+        a, b = getattr(full, ch), getattr(red, ch)
+        scale = np.sqrt(np.mean((a - a.mean()) ** 2))
+        if scale > 0:
+            err[ch] = float(np.sqrt(np.mean((a - b) ** 2)) / scale)
+    out = {"rms_error": err}
+    if cfg.rub.enabled:
+        wf, wr = contact_windows(full.contact), contact_windows(red.contact)
+        out["contact_windows_full_deg"] = wf
+        out["contact_windows_reduced_deg"] = wr
+        out["contact_window_max_diff_deg"] = _window_diff(wf, wr)
+    return out
+
+
+_CHILD = r"""
+import resource, sys, time
+t0 = time.perf_counter()
+from rotor_sim_node.model.config import preset
+from rotor_sim_node.model.simulate import Stream, run
+mode = sys.argv[1]
+if mode == "start":
+    cfg = preset("paper", "crack_rub").replace(**{"integration.warmup_revolutions": 0})
+    s = Stream(cfg)
+    s.next(1)
+    print(time.perf_counter() - t0)
+else:
+    run(preset("paper", "crack_rub"), 100, model="full")
+    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+"""
+
+
+def _child(mode: str) -> float:
+    out = subprocess.run([sys.executable, "-c", _CHILD, mode], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def bench(cases=CASES, cfg: RotorConfig | None = None, repeats: int = 3, memory: bool = True) -> dict:
+    """Measure; returns a JSON-ready dict (see module docstring)."""
+    _one_core()
+    report = {"machine": {"cpu": platform.processor() or platform.machine(), "python": platform.python_version(),
+                          "cores_used": 1, "cpu_count": os.cpu_count()},
+              "cases": {}}
+    for case in cases:
+        c = cfg if cfg is not None else preset("paper", case)
+        entry = {"dt_s": c.dt_s, "steps_per_degree": c.integration.steps_per_degree,
+                 "n_modes": c.integration.n_modes}
+        entry["full_rtf"] = _rtf(c, "full", repeats)
+        entry["reduced_rtf"] = _rtf(c, "reduced", repeats)
+        entry.update(_accuracy(c))
+        report["cases"][case if cfg is None else "config"] = entry
+        if cfg is not None:
+            break
+    _child("start")                      # make sure the compiled code is cached
+    report["start_to_first_sample_s"] = _child("start")
+    if memory:
+        report["peak_memory_100_rev_full_mb"] = _child("memory")
+    return report
+
+
+def format_report(r: dict) -> str:
+    lines = [f"rotor-hht bench on {r['machine']['cpu']} (1 core of {r['machine']['cpu_count']}), "
+             f"Python {r['machine']['python']}",
+             f"{'case':10s} {'full x RT':>10s} {'reduced x RT':>13s}  reduced error (RMS, rel.)"]
+    for case, e in r["cases"].items():
+        err = ", ".join(f"{k.split('_')[0]}{'_' + k.split('_')[1] if k.startswith('lateral') else ''} "
+                        f"{v * 100:.3f}%" for k, v in e["rms_error"].items())
+        lines.append(f"{case:10s} {e['full_rtf']:10.2f} {e['reduced_rtf']:13.2f}  {err}")
+        if "contact_window_max_diff_deg" in e:
+            lines.append(f"{'':10s} contact windows (deg, per rev): full {e['contact_windows_full_deg']}")
+            lines.append(f"{'':10s} reduced {e['contact_windows_reduced_deg']}; "
+                         f"max difference {e['contact_window_max_diff_deg']:g} deg")
+    lines.append(f"start to first sample (compiled code cached): {r['start_to_first_sample_s']:.2f} s")
+    if "peak_memory_100_rev_full_mb" in r:
+        lines.append(f"peak memory of a 100-revolution full-order run: {r['peak_memory_100_rev_full_mb']:.0f} MB")
+    return "\n".join(lines)

@@ -1,0 +1,148 @@
+"""Figures are written and hold the expected panels; the CLI subcommands run on synthetic data."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from matplotlib.colors import LogNorm
+
+try:
+    import hht_monitor_node  # noqa: F401
+except ModuleNotFoundError:          # running from a checkout without an installed package
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hht_monitor_node import cli
+from hht_monitor_node.analysis import analyze_arrays, load_npz
+from hht_monitor_node.figures import FOUR_PANEL_AXES, campbell_figure, four_panel_figure, orbit_figure
+
+FR = 14.64
+FS = 360 * FR
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def _signals(n=1440):
+    t = np.arange(n) / FS
+    th = 2 * np.pi * FR * t
+    y = -1e-4 + 2e-5 * np.cos(th) + 5e-6 * np.cos(2 * th + 0.5)
+    z = 2e-5 * np.sin(th)
+    tor = 1e-6 * np.cos(th) + 4e-7 * np.exp(-30 * np.mod(t, 1 / FR)) * np.sin(2 * np.pi * 95.5 * t)
+    return {"time_s": t, "shaft_angle_deg": np.arange(n, dtype=float), "lateral_y_m": y, "lateral_z_m": z,
+            "torsional_rad": tor, "contact": np.zeros(n, bool), "crack_open_fraction": np.zeros(n)}
+
+
+def _is_png(path: Path) -> bool:
+    return path.is_file() and path.stat().st_size > 10_000 and path.read_bytes()[:8] == PNG
+
+
+def test_four_panel_figure(tmp_path):
+    s = _signals()
+    out = tmp_path / "four.png"
+    fig = four_panel_figure(s["lateral_y_m"], FS, FR, out, unit="m", title="test")
+    assert _is_png(out)
+    assert len(fig.axes) == FOUR_PANEL_AXES == 5
+    wave, fft, ifp, hhs, _cbar = fig.axes
+    assert wave.get_xlabel() == "shaft angle (degrees)" and wave.get_xlim() == (0.0, 1439.0)
+    assert "µm" in wave.get_ylabel()
+    assert "orders of rotation" in fft.get_xlabel()
+    labels = {t.get_text() for t in fft.texts}
+    assert {"1X", "2X"} <= labels and "3X" not in labels
+    assert ifp.get_ylabel() == hhs.get_ylabel() == "normalised frequency f / fs"
+    assert len(ifp.get_lines()) >= 1
+    mesh = hhs.collections[0]
+    assert mesh.get_cmap().name == "Greys" and isinstance(mesh.norm, LogNorm)
+
+
+def test_orbit_and_campbell_figures(tmp_path):
+    s = _signals()
+    fig = orbit_figure(s["lateral_y_m"], s["lateral_z_m"], tmp_path / "orbit.png", clearance=1.07e-4)
+    assert _is_png(tmp_path / "orbit.png") and len(fig.axes) == 1
+    assert fig.axes[0].get_xlabel() == "horizontal z (µm)"
+    speeds = np.linspace(0, 60, 13)
+    freqs = np.c_[43.92 - 0.1 * speeds, 43.92 + 0.1 * speeds, np.full(13, 95.5)]
+    fig = campbell_figure(speeds, freqs, ["backward", "forward", "torsion"], tmp_path / "campbell.png")
+    assert _is_png(tmp_path / "campbell.png") and len(fig.axes) == 1
+    ax = fig.axes[0]
+    assert len(ax.get_lines()) == 3 + 1                               # three modes and the 1X line
+    one_x = ax.get_lines()[-1]
+    np.testing.assert_allclose(one_x.get_ydata(), one_x.get_xdata())
+    assert ax.get_xlabel() == "shaft speed (Hz)" and ax.get_ylabel() == "natural frequency (Hz)"
+    with pytest.raises(ValueError, match="labels"):
+        campbell_figure(speeds, freqs, ["one"], tmp_path / "bad.png")
+
+
+def _run(argv) -> int:
+    parser = argparse.ArgumentParser(prog="rotor-hht")
+    cli.register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_analyze_cli_on_a_synthetic_npz(tmp_path, capsys):
+    s = _signals(2 * 1440 + 100)                                      # two windows and a remainder
+    path = tmp_path / "rec.npz"
+    np.savez(path, sample_rate_hz=FS, speed_hz=FR, **s)
+    assert _run(["analyze", str(path), "--out", str(tmp_path / "out"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["window_samples"] == 1440 and report["n_windows"] == 2 and report["unused_samples"] == 100
+    assert set(report["channels"]) == {"lateral_y_m", "lateral_z_m", "torsional_rad"}
+    for w in report["channels"]["lateral_y_m"]["windows"]:
+        assert w["decision"] is None
+        assert [p["label"] for p in w["fft_orders"]] == ["1X", "2X"]
+        top = max(w["imfs"], key=lambda m: m["energy_share"])
+        assert 0.9 * FR < top["mean_if_hz"] < 1.6 * FR
+        assert sum(m["energy_share"] for m in w["imfs"]) == pytest.approx(1.0, abs=1e-3)
+    assert [p["label"] for p in report["channels"]["lateral_z_m"]["windows"][0]["fft_orders"]] == ["1X"]
+    for f in report["figures"]:
+        assert _is_png(Path(f))
+    assert json.loads((tmp_path / "out" / "analysis.json").read_text()) == report
+
+
+def test_npz_without_rates_derives_them(tmp_path):
+    path = tmp_path / "rec.npz"
+    np.savez(path, **_signals())
+    arrays, fs, f_rot = load_npz(path)
+    assert fs == pytest.approx(FS) and f_rot == pytest.approx(FR)
+
+
+def test_analyze_rejects_a_short_recording():
+    with pytest.raises(ValueError, match="1440 samples"):
+        analyze_arrays(_signals(1000), FS, FR, None)
+
+
+def test_analyze_cli_reports_bad_files(tmp_path, capsys):
+    assert _run(["analyze", str(tmp_path / "missing.npz"), "--out", str(tmp_path)]) == 2
+    assert "missing.npz" in capsys.readouterr().err
+
+
+def _fake_run(cfg):
+    s = _signals()
+    return SimpleNamespace(sample_rate_hz=FS, config=cfg, **s)
+
+
+def test_figures_cli_writes_the_seven_figures(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(cli, "_simulate", _fake_run)
+    assert _run(["figures", "--preset", "paper", "--out", str(tmp_path)]) == 0
+    names = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert names == sorted(f"{c}_{v}.png" for c, v in cli.PAPER_FIGURES) and len(names) == 7
+    assert all(_is_png(tmp_path / n) for n in names)
+
+
+def test_figures_cli_from_a_config_file(tmp_path, monkeypatch):
+    from rotor_sim_node.model.config import dump_yaml, preset
+    cfg = tmp_path / "mine.yaml"
+    cfg.write_text(dump_yaml(preset("paper", "crack")), encoding="utf-8")
+    monkeypatch.setattr(cli, "_simulate", _fake_run)
+    assert _run(["figures", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 0
+    assert sorted(p.name for p in (tmp_path / "o").glob("*.png")) == ["mine_torsional.png", "mine_vertical.png"]
+
+
+def test_bench_cli_json(capsys):
+    assert _run(["bench-hht", "--repeats", "2", "--cpu", "-1", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["window_samples"] == 1440 and r["median_ms"] > 0
+    assert r["headroom"] == pytest.approx(r["window_s"] / (r["median_ms"] * 1e-3), rel=0.01)
