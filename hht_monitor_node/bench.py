@@ -109,7 +109,7 @@ def bench_hht(repeats: int = 50, *, window: dict | None = None, source: str = "s
     total = np.asarray(total) * 1e3
     window_s = len(window[chans[0]]) / fs
     med = float(np.median(total))
-    opts = {"s_number": DEFAULT_S_NUMBER, "max_sifts": DEFAULT_MAX_SIFTS, "spline_kind": "cubic",
+    opts = {"s_number": DEFAULT_S_NUMBER, "max_sifts": DEFAULT_MAX_SIFTS, "spline_kind": "cubic", "fast_spline": True,
             "method": "emd", "pad": "mirror"}
     opts.update(hht_options)
     return {

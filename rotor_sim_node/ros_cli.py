@@ -179,15 +179,14 @@ def _offered_qos_yaml(infos) -> str:
 
     from msgs_util.mcap_io import qos_profile_yaml
 
-    names = {ReliabilityPolicy.RELIABLE: "reliable", ReliabilityPolicy.BEST_EFFORT: "best_effort",
-             DurabilityPolicy.VOLATILE: "volatile", DurabilityPolicy.TRANSIENT_LOCAL: "transient_local",
-             HistoryPolicy.KEEP_LAST: "keep_last", HistoryPolicy.KEEP_ALL: "keep_all"}
+    rel = {ReliabilityPolicy.RELIABLE: "reliable", ReliabilityPolicy.BEST_EFFORT: "best_effort"}
+    dur = {DurabilityPolicy.VOLATILE: "volatile", DurabilityPolicy.TRANSIENT_LOCAL: "transient_local"}
+    hist = {HistoryPolicy.KEEP_LAST: "keep_last", HistoryPolicy.KEEP_ALL: "keep_all"}
     out = []
     for i in infos:
         q = i.qos_profile
-        one = qos_profile_yaml(names.get(q.reliability, "system_default"), names.get(q.durability, "system_default"),
-                               names.get(q.history, "unknown"), q.depth)
-        out.append(one)
+        out.append(qos_profile_yaml(rel.get(q.reliability, "system_default"), dur.get(q.durability, "system_default"),
+                                    hist.get(q.history, "unknown"), q.depth))
     return "\n".join(out) if out else qos_profile_yaml()
 
 

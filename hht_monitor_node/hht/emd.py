@@ -1,7 +1,7 @@
 """Empirical mode decomposition: a thin wrapper over PyEMD.
 
 The signal is split into intrinsic mode functions (IMFs) and a residue
-(Huang et al. 1998, eq. 5.1)::
+(Huang et al. 1998, Proc. R. Soc. Lond. A 454, 903-995)::
 
     x(t) = sum_{i=1..n} c_i(t) + r_n(t)
 

@@ -1,7 +1,8 @@
 """Hilbert transform of IMFs: instantaneous amplitude, phase and frequency.
 
-For each IMF c(t) the analytic signal is (Huang et al. 1998, eqs. 2.1-2.3)::
+For each IMF c(t) the analytic signal is (Huang et al. 1998)::
 
+    H[c](t) = (1 / pi) P.V. integral c(s) / (t - s) ds
     z(t) = c(t) + j H[c](t) = a(t) exp(j theta(t)),    f(t) = (1 / 2 pi) d theta / dt
 
 computed with :func:`scipy.signal.hilbert` (FFT, so the window is treated as one
@@ -99,17 +100,17 @@ def analytic_signal(x, pad: str = "mirror", pad_len: int | None = None) -> np.nd
 
 
 def instantaneous_amplitude(z: np.ndarray) -> np.ndarray:
-    """a(t) = |z(t)| (eq. 2.3)."""
+    """a(t) = |z(t)|, the envelope."""
     return np.abs(z)
 
 
 def instantaneous_phase(z: np.ndarray) -> np.ndarray:
-    """theta(t) = unwrapped arg z(t), radians (eq. 2.3)."""
+    """theta(t) = unwrapped arg z(t), radians."""
     return np.unwrap(np.angle(z), axis=-1)
 
 
 def instantaneous_frequency(z: np.ndarray, fs: float) -> np.ndarray:
-    """f(t) = fs / (2 pi) d theta / dn, Hz (eq. 2.4); central differences inside, one-sided at the ends.
+    """f(t) = (1 / 2 pi) d theta / dt = fs / (2 pi) d theta / dn, Hz; central differences, one-sided at the ends.
 
     Exact for a constant-frequency phase. Values may be negative where an IMF is
     not monocomponent (a riding wave); they are returned as computed.

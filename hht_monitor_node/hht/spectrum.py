@@ -1,6 +1,6 @@
 """Spectra: Hilbert-Huang spectrum, marginal spectrum, FFT amplitude and rotation orders.
 
-Hilbert-Huang spectrum (Huang et al. 1998, eq. 6.3, here in energy form)::
+Hilbert-Huang spectrum (Huang et al. 1998, here in energy form)::
 
     H(t, f) = sum_i  a_i(t)^2 / 2   over the IMFs whose f_i(t) falls in bin f
 
@@ -9,7 +9,7 @@ With the factor 1/2, ``H.sum()`` equals the IMF energy ``sum_i sum_t c_i(t)^2``
 signal's units squared, summed over the samples of each time bin. Samples whose
 IF is negative or outside ``[f_min, f_max)`` fall outside the map.
 
-Marginal spectrum (eq. 6.5): h(f) = sum_t H(t, f).
+Marginal spectrum: h(f) = sum_t H(t, f), the discrete form of h(w) = integral H(w, t) dt.
 
 FFT amplitude spectrum: single-sided, scaled so a tone A cos(2 pi f t) reads A
 at its bin; with a rectangular window and a window of whole revolutions every
@@ -110,7 +110,7 @@ def hilbert_spectrum(amplitude, frequency, fs: float, *, f_max: float | None = N
 
 
 def marginal_spectrum(hs: HilbertSpectrum) -> tuple[np.ndarray, np.ndarray]:
-    """h(f) = sum over time of H(t, f) (eq. 6.5): (bin centres in Hz, energy per bin)."""
+    """h(f) = sum over time of H(t, f): (bin centres in Hz, energy per bin)."""
     return hs.freq_hz, hs.energy.sum(axis=0)
 
 

@@ -1,9 +1,10 @@
 """The Hilbert-Huang transform of one signal window: EMD, then Hilbert per IMF.
 
 ``hht(x, fs)`` returns an :class:`HHTResult` holding the IMFs, the residue and
-each IMF's instantaneous amplitude, phase and frequency (Huang et al. 1998,
-eqs. 5.1 and 2.1-2.4), plus the interior mask for statistics that should skip
-the window ends.
+each IMF's instantaneous amplitude, phase and frequency, plus the interior mask
+for statistics that should skip the window ends (Huang et al. 1998)::
+
+    x = sum_i c_i + r,   z_i = c_i + j H[c_i] = a_i exp(j theta_i),   f_i = theta_i' / (2 pi)
 """
 from __future__ import annotations
 

@@ -135,14 +135,17 @@ class Bearings:
 class Damping:
     """Rayleigh damping C = a M + b K, fixed by a damping ratio at two frequencies.
 
-    The paper gives no damping. Default: zeta = 1 % at the first bending (43.9 Hz)
-    and the first torsional (95.4 Hz) natural frequencies, a usual value for a
-    steel shaft on rolling bearings (e.g. Friswell et al., *Dynamics of Rotating
-    Machines*, 2010, ch. 3 and 5, which use 0.5-2 % proportional damping).
-    ``ratio = 0`` makes the model undamped.
+    The paper gives no damping. Default: zeta = 2 % at the first bending (43.9 Hz)
+    and the first torsional (95.4 Hz) natural frequencies (and less in between),
+    within the 1-5 % usual for a steel shaft on rolling-element bearings (e.g.
+    Friswell et al., *Dynamics of Rotating Machines*, 2010, §3.6 and §5.3 use
+    proportional damping of this order). 2 % rather than 1 % because the paper
+    describes the torsional ringing after each rub contact decaying before the next
+    contact: with 2 % the ring (95.4 Hz) loses 45 % of its amplitude per revolution
+    at 14.64 Hz, with 1 % only 26 %. ``ratio = 0`` makes the model undamped.
     """
 
-    ratio: float = 0.01
+    ratio: float = 0.02
     f1_hz: float = 43.9
     f2_hz: float = 95.4
 

@@ -1,0 +1,168 @@
+"""Rotor-stator rub (issue 4): force law, energy, convergence, the paper preset's contact."""
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import butter, hilbert, sosfiltfilt
+
+from rotor_sim_node.bench import contact_windows
+from rotor_sim_node.model.config import preset
+from rotor_sim_node.model.newmark import FullIntegrator
+from rotor_sim_node.model.rub import rub_force, rub_force_py, rub_params
+from rotor_sim_node.model.simulate import run
+
+
+def _params(**kw):
+    cfg = preset("paper", "rub").replace(**{f"rub.{k}": v for k, v in kw.items()})
+    return rub_params(cfg)
+
+
+def test_force_law_directions():
+    p = _params(offset_y_m=0.0)
+    rng = np.random.default_rng(3)
+    out = np.zeros(5)
+    for _ in range(200):
+        ang = rng.uniform(0, 2 * math.pi)
+        e = p[0] * (1 + rng.uniform(1e-4, 1e-2))
+        y, z = e * math.cos(ang), e * math.sin(ang)
+        yd, zd = rng.normal(scale=1e-3, size=2)
+        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, p)
+        assert rub_force(y, z, yd, zd, p, out)
+        assert np.allclose(out, (fy, fz, mx, pen, fn), rtol=1e-9, atol=0)   # hypot vs sqrt
+        n = np.array([y, z]) / e
+        t = np.array([-z, y]) / e
+        f = np.array([fy, fz])
+        assert fn == pytest.approx(p[1] * (e - p[0]))
+        assert f @ n == pytest.approx(-fn)                       # normal force towards the stator centre
+        slip = p[6] * p[3] + (zd * y - yd * z) / e               # surface speed relative to the stator
+        assert f @ t == pytest.approx(-np.sign(slip) * p[2] * fn)   # friction opposes slip
+        assert mx == pytest.approx(-np.sign(slip) * p[3] * p[2] * fn)
+        assert f @ t * slip <= 0.0                               # friction power never positive
+    # spin +x with the usual small whirl: torque opposes the spin
+    assert rub_force_py(p[0] * 1.001, 0.0, 0.0, 0.0, p)[2] < 0
+
+
+def test_friction_direction_is_zero_at_zero_slip():
+    p = _params(offset_y_m=0.0)
+    e = p[0] * 1.01
+    zd = -p[6] * p[3]             # whirl velocity cancels the surface speed at (e, 0)
+    fy, fz, mx, pen, fn = rub_force_py(e, 0.0, 0.0, zd, p)
+    assert fn > 0 and fz == 0.0 and mx == 0.0
+    out = np.zeros(5)
+    rub_force(e, 0.0, 0.0, zd, p, out)
+    assert out[1] == 0.0 and out[2] == 0.0
+
+
+def test_no_contact_no_force():
+    p = _params()
+    assert rub_force_py(0.0, -p[0] * 0.5, 1.0, 1.0, p)[:3] == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("model", ["full", "reduced"])
+def test_large_clearance_equals_no_rub(model):
+    base = preset("paper", "healthy").replace(**{"integration.warmup_revolutions": 2})
+    far = base.replace(**{"rub.enabled": True, "rub.clearance_m": 1e-2})
+    a, b = run(base, 2, model=model), run(far, 2, model=model)
+    assert not b.contact.any()
+    assert np.array_equal(a.lateral_y_m, b.lateral_y_m) and np.array_equal(a.torsional_rad, b.torsional_rad)
+
+
+@pytest.fixture(scope="module")
+def rub_full():
+    return run(preset("paper", "rub"), 8, model="full")
+
+
+@pytest.fixture(scope="module")
+def crack_rub_full():
+    return run(preset("paper", "crack_rub"), 8, model="full")
+
+
+def test_paper_preset_rubs_intermittently(rub_full, crack_rub_full):
+    for res in (rub_full, crack_rub_full):
+        w = contact_windows(res.contact)
+        assert all(x is not None for x in w)                    # contact in every revolution
+        frac = res.contact.mean()
+        assert 0.005 < frac < 0.5                                # ... but only during part of it
+        # near bottom dead centre (unbalance along gravity at 180 deg, response lags a little)
+        assert all(90 < a < 200 for a, _ in w)
+    assert crack_rub_full.contact.mean() > 2 * rub_full.contact.mean()   # the crack lengthens contact
+
+
+def test_centred_stator_never_touches():
+    """Spec §4: with the disc weight only, sag + orbit stay 0.16 um short of the clearance."""
+    res = run(preset("paper", "rub").replace(**{"rub.offset_y_m": 0.0}), 2, model="full")
+    assert not res.contact.any()
+    assert -res.penetration_m.max() == pytest.approx(0.16e-6, abs=0.05e-6)
+
+
+def test_friction_power_is_never_positive_in_a_run():
+    cfg = preset("paper", "rub").replace(**{"integration.warmup_revolutions": 2})
+    integ = FullIntegrator(cfg)
+    integ.advance(360 * 2)
+    p = integ.lf.rubp
+    seen = 0
+    for _ in range(360):
+        integ.advance(1)
+        q, v = integ.state()
+        lam = integ.lf.Lambda
+        y, z, _ = lam[:3] @ q
+        yd, zd, _ = lam[:3] @ v
+        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, p)
+        if fn > 0:
+            seen += 1
+            ey, ez = y - p[4], z - p[5]
+            e = math.hypot(ey, ez)
+            slip = p[6] * p[3] + (zd * ey - yd * ez) / e
+            ft = fy * (-ez / e) + fz * (ey / e)
+            assert ft * slip <= 0.0 and mx * p[6] <= 0.0
+    assert seen > 0
+
+
+@pytest.mark.parametrize("case", ["rub", "crack_rub"])
+def test_step_halving_keeps_contact_onsets(case):
+    cfg = preset("paper", case)
+    a = run(cfg, 4, model="full")
+    b = run(cfg.replace(**{"integration.steps_per_degree": 100}), 4, model="full")
+    wa, wb = contact_windows(a.contact), contact_windows(b.contact)
+    for x, y in zip(wa, wb):
+        assert abs(x[0] - y[0]) <= 1                           # onset angle within 1 degree
+
+
+def test_reduced_contact_windows_within_two_degrees(rub_full):
+    red = run(preset("paper", "rub"), 8, model="reduced")
+    for x, y in zip(contact_windows(rub_full.contact), contact_windows(red.contact)):
+        assert abs(x[0] - y[0]) <= 2 and abs(x[1] - y[1]) <= 2
+
+
+def test_torsional_mode_rings_after_each_contact_and_decays(rub_full):
+    """Rub is the only torsional excitation: the torsional mode rings after the contacts and decays.
+
+    Envelope of the torsional signal band-passed around the torsional natural frequency
+    (+-35 Hz; the zero-phase filter smears the envelope by about 20 degrees). In every
+    revolution it rises after the contact group near bottom dead centre, then falls
+    monotonically until the next contact, by the damping's e^(-zeta w t) at least roughly.
+    """
+    from rotor_sim_node.model.modal import natural_frequencies
+    cfg = rub_full.config
+    ft = natural_frequencies(cfg)["torsional"][0]
+    fs = rub_full.sample_rate_hz
+    x = rub_full.torsional_rad
+    spec = np.abs(np.fft.rfft(x - x.mean()))
+    freqs = np.fft.rfftfreq(len(x), 1 / fs)
+    hi = freqs > 30
+    assert abs(freqs[hi][np.argmax(spec[hi])] - ft) < 8.0         # strongest content near f_t
+    sos = butter(4, [ft - 35, ft + 35], btype="band", fs=fs, output="sos")
+    env = np.abs(hilbert(sosfiltfilt(sos, x)))
+    c = rub_full.contact
+    zeta = cfg.damping.ratio
+    for rev in range(1, 6):
+        idx = np.nonzero(c[rev * 360:(rev + 1) * 360])[0] + rev * 360
+        nxt = np.nonzero(c[(rev + 1) * 360:(rev + 2) * 360])[0][0] + (rev + 1) * 360
+        seg = env[idx[-1]:nxt - 20]
+        k = int(np.argmax(seg))
+        assert k < 60                                             # peaks soon after the last contact
+        assert seg[k] > 1.3 * env[idx[0]:idx[-1]].min()           # the contacts excite it
+        tail = seg[k:]
+        assert np.all(np.diff(tail) < 0)                          # then only decays
+        t = len(tail) / fs
+        assert tail[-1] / tail[0] < math.exp(-0.5 * zeta * 2 * math.pi * ft * t)
