@@ -22,7 +22,7 @@
       axial: drive
       torsional: drive
     damping:
-      ratio: 0.01
+      ratio: 0.02
       f1_hz: 43.9
       f2_hz: 95.4
     gravity:

@@ -39,6 +39,17 @@ def _one_core() -> None:
         pass
 
 
+def _cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def _rtf(cfg: RotorConfig, model: str, repeats: int, revolutions: float = 2.0) -> float:
     integ = make_integrator(cfg, model)
     integ.advance(36)                   # compile (or load from cache) and settle
@@ -113,7 +124,7 @@ def _child(mode: str) -> float:
 def bench(cases=CASES, cfg: RotorConfig | None = None, repeats: int = 3, memory: bool = True) -> dict:
     """Measure; returns a JSON-ready dict (see module docstring)."""
     _one_core()
-    report = {"machine": {"cpu": platform.processor() or platform.machine(), "python": platform.python_version(),
+    report = {"machine": {"cpu": _cpu_name(), "python": platform.python_version(),
                           "cores_used": 1, "cpu_count": os.cpu_count()},
               "cases": {}}
     for case in cases:
@@ -138,8 +149,7 @@ def format_report(r: dict) -> str:
              f"Python {r['machine']['python']}",
              f"{'case':10s} {'full x RT':>10s} {'reduced x RT':>13s}  reduced error (RMS, rel.)"]
     for case, e in r["cases"].items():
-        err = ", ".join(f"{k.split('_')[0]}{'_' + k.split('_')[1] if k.startswith('lateral') else ''} "
-                        f"{v * 100:.3f}%" for k, v in e["rms_error"].items())
+        err = ", ".join(f"{k.rsplit('_', 1)[0]} {v * 100:.2g}%" for k, v in e["rms_error"].items())
         lines.append(f"{case:10s} {e['full_rtf']:10.2f} {e['reduced_rtf']:13.2f}  {err}")
         if "contact_window_max_diff_deg" in e:
             lines.append(f"{'':10s} contact windows (deg, per rev): full {e['contact_windows_full_deg']}")

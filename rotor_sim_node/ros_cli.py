@@ -28,6 +28,7 @@ import importlib
 import importlib.util
 import json
 import os
+import shlex
 import signal
 import socket
 import subprocess
@@ -353,7 +354,7 @@ def _describe_fault(text: str) -> str:
         return text
     if not isinstance(obj, dict):
         return text
-    head = [str(obj[k]) for k in ("time_s", "t_s", "stamp") if k in obj][:1]
+    head = [f"t={obj[k]} s" for k in ("time_s", "t_s", "stamp") if k in obj][:1]
     label = [f"{k}={obj[k]}" for k in ("fault", "decision", "label", "diagnosis", "confidence") if k in obj]
     return " ".join(head + label) if label else text
 
@@ -405,7 +406,9 @@ def _cmd_run(args) -> int:
     from rclpy.executors import ExternalShutdownException
     from std_msgs.msg import String
 
-    have_monitor = not args.no_monitor and importlib.util.find_spec("hht_monitor_node.node") is not None
+    monitor_cmd = shlex.split(os.environ.get("ROTOR_HHT_MONITOR_CMD", "")) or _node_cmd("hht_monitor_node.node")
+    have_monitor = not args.no_monitor and (
+        "ROTOR_HHT_MONITOR_CMD" in os.environ or importlib.util.find_spec("hht_monitor_node.node") is not None)
     if not args.no_monitor and not have_monitor:
         print("rotor-hht run: hht_monitor_node.node is not available; running the simulator only",
               file=sys.stderr)
@@ -421,7 +424,7 @@ def _cmd_run(args) -> int:
     if args.record:
         cmds.append(("recorder", [sys.executable, "-m", "rotor_sim_node.cli", "record", "--out", args.record]))
     if have_monitor:
-        cmds.append(("hht_monitor_node", _node_cmd("hht_monitor_node.node")))
+        cmds.append(("hht_monitor_node", monitor_cmd))
     cmds.append(("rotor_sim_node", _node_cmd("rotor_sim_node.node", *sim_args)))
 
     env = ros_env()
@@ -489,7 +492,8 @@ def register(subparsers) -> None:
                    help="simulated seconds per wall second; 0 = as fast as the subscribers take (default 1)")
     p.add_argument("--model", choices=("reduced", "full"), default="reduced", help="simulator model")
     p.add_argument("--params-file", metavar="YAML", help="extra rotor_sim_node ROS parameters file")
-    p.add_argument("--no-monitor", action="store_true", help="start the simulator only")
+    p.add_argument("--no-monitor", action="store_true", help="start the simulator only "
+                   "(the monitor command is ROTOR_HHT_MONITOR_CMD if set, else python -m hht_monitor_node.node)")
     p.set_defaults(func=_cmd_run)
 
     p = subparsers.add_parser("record", help="record ROS 2 topics (raw CDR) to MCAP",

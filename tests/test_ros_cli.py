@@ -104,3 +104,17 @@ def test_play_missing_file():
 def test_run_rejects_bad_arguments():
     r = subprocess.run(CLI + ["run", "--duration", "-1"], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert r.returncode == 2 and "--duration" in r.stderr
+
+
+def test_run_prints_the_monitor_decisions(tmp_path):
+    """With a stand-in monitor (tests/_ros_fake_monitor.py): both nodes start, decisions are printed."""
+    from ros_harness import TESTS
+
+    cmd = f"{sys.executable} {TESTS / '_ros_fake_monitor.py'}"
+    r = run_in_netns(CLI + ["run", "--case", "healthy", "--duration", "3"], timeout=300,
+                     env={"ROTOR_HHT_MONITOR_CMD": cmd})
+    assert r.returncode == 0, r.stderr[-3000:]
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("hht_monitor:")]
+    assert len(lines) == 3, r.stdout
+    assert lines[0].startswith("hht_monitor: t=1.0") and "fault=healthy" in lines[0]
+    assert lines[-1].startswith("hht_monitor: t=3.0 s") and "3 monitor decisions" in r.stderr

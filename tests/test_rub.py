@@ -105,8 +105,8 @@ def test_friction_power_is_never_positive_in_a_run():
         integ.advance(1)
         q, v = integ.state()
         lam = integ.lf.Lambda
-        y, z, _ = lam[:3] @ q
-        yd, zd, _ = lam[:3] @ v
+        y, z = lam[:2] @ q
+        yd, zd = lam[:2] @ v
         fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, p)
         if fn > 0:
             seen += 1

@@ -113,7 +113,7 @@ def rub_into(ql, vl, rubp, work, fl, diag):
     contact = rub_force(ql[0], ql[1], vl[0], vl[1], rubp, work)
     fl[0] += work[0]
     fl[1] += work[1]
-    fl[2] += work[2]
+    fl[fl.shape[0] - 1] += work[2]     # torque on disc thx, the last local coordinate
     diag[D_PEN] = work[3]
     diag[D_FN] = work[4]
     return contact
@@ -123,8 +123,8 @@ def rub_into(ql, vl, rubp, work, fl, diag):
 def local_forces(c, s, ql, vl, ubp, rubp, ck_on, ck, mask, work, fl, diag):
     """Generalised forces on the local coordinates at shaft angle wt (c = cos wt, s = sin wt).
 
-    Local coordinates ql: [disc v, disc w, disc thx] and, with a crack, the six
-    deformations delta = T^T q_e of the cracked element (spec §1.5); vl: their
+    Local coordinates ql: [disc v, disc w], with a crack the six deformations
+    delta = T^T q_e of the cracked element (spec §1.5), and last disc thx; vl: their
     velocities (the first two are read). ubp = [m e w^2, w, cos(phase), sin(phase)];
     rubp: see rub.rub_params (rubp[7] = 0: no rub); ck, mask: the packed crack state
     (see crack_force). Writes fl, the forces conjugate to ql (physical nodal forces
@@ -147,7 +147,7 @@ def crack_force(c0, s0, ql, fl, work, ck, mask):
     """Breathing-crack pseudo-force -(K_c(t) - K_e) q_e in deformation coordinates (spec §1.5, §2.3).
 
     K_c - K_e = R^T T (G^-1 - G0^-1) T^T R and R commutes with T, so with the
-    element deformations delta = T^T q_e (ql[3:9]) the force is
+    element deformations delta = T^T q_e (ql[2:8]) the force is
     T R6^T (-dH) R6 delta, dH = G^-1 - G0^-1 (6 x 6), R6 the rotation of (v, w)
     and (thy, thz) into the crack frame at angle wt + orientation. The node-1 end
     forces are P = G^-1 R6 delta and the internal resultants S = -B(x) P decide the
@@ -162,12 +162,12 @@ def crack_force(c0, s0, ql, fl, work, ck, mask):
     """
     c = c0 * ck[P_COS] - s0 * ck[P_SIN]
     s = s0 * ck[P_COS] + c0 * ck[P_SIN]
-    d0 = ql[3]
-    d1 = c * ql[4] + s * ql[5]
-    d2 = -s * ql[4] + c * ql[5]
-    d3 = ql[6]
-    d4 = c * ql[7] + s * ql[8]
-    d5 = -s * ql[7] + c * ql[8]
+    d0 = ql[2]
+    d1 = c * ql[3] + s * ql[4]
+    d2 = -s * ql[3] + c * ql[4]
+    d3 = ql[5]
+    d4 = c * ql[6] + s * ql[7]
+    d5 = -s * ql[6] + c * ql[7]
     x = ck[P_X]
     g = OFF_GI
     P0 = ck[g] * d0 + ck[g + 1] * d1 + ck[g + 2] * d2 + ck[g + 3] * d3 + ck[g + 4] * d4 + ck[g + 5] * d5
@@ -188,12 +188,12 @@ def crack_force(c0, s0, ql, fl, work, ck, mask):
     f3 = -(ck[h + 18] * d0 + ck[h + 19] * d1 + ck[h + 20] * d2 + ck[h + 21] * d3 + ck[h + 22] * d4 + ck[h + 23] * d5)
     f4 = -(ck[h + 24] * d0 + ck[h + 25] * d1 + ck[h + 26] * d2 + ck[h + 27] * d3 + ck[h + 28] * d4 + ck[h + 29] * d5)
     f5 = -(ck[h + 30] * d0 + ck[h + 31] * d1 + ck[h + 32] * d2 + ck[h + 33] * d3 + ck[h + 34] * d4 + ck[h + 35] * d5)
-    fl[3] += f0
-    fl[4] += c * f1 - s * f2
-    fl[5] += s * f1 + c * f2
-    fl[6] += f3
-    fl[7] += c * f4 - s * f5
-    fl[8] += s * f4 + c * f5
+    fl[2] += f0
+    fl[3] += c * f1 - s * f2
+    fl[4] += s * f1 + c * f2
+    fl[5] += f3
+    fl[6] += c * f4 - s * f5
+    fl[7] += s * f4 + c * f5
     return ck[P_OPEN]
 
 
@@ -324,7 +324,7 @@ def full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Lc, Uc, dinv, M
                 q[i] = rhs[i]
         out[k, 0] = q[lci[0]]
         out[k, 1] = q[lci[1]]
-        out[k, 2] = q[lci[2]]
+        out[k, 2] = q[lci[lrp[nl - 1]]]
         out[k, 3] = 1.0 if anycontact else 0.0
         out[k, 4] = diag[D_PEN]
         out[k, 5] = diag[D_FN]
@@ -415,13 +415,14 @@ def reduced_run(n_samples, steps_per_sample, t0, dt, zr, zi, Ar, Ai, Br, Bi, PrT
                 fprev[1, i] = 2.0 * fl[i] - fprev[0, i]      # linear extrapolation to t_{n+2}
                 fprev[0, i] = fl[i]
         # local coordinates at the sample instant
-        for i in range(3):
+        for col in range(3):
+            i = col if col < 2 else nl - 1          # disc v, w, thx
             acc = qs[i]
             for j in range(nl):
                 acc += Rres[i, j] * fprev[0, j]
             for m in range(nm):
                 acc += XrT[i, m] * zr[m] - XiT[i, m] * zi[m]
-            out[k, i] = acc
+            out[k, col] = acc
         out[k, 3] = 1.0 if anycontact else 0.0
         out[k, 4] = diag[D_PEN]
         out[k, 5] = diag[D_FN]

@@ -38,16 +38,16 @@ class SimulationDiverged(RuntimeError):
 class LocalForces:
     """The local coordinates and the state of the forces acting on them (unbalance, rub, crack).
 
-    Local coordinates y = Lambda q: [disc v, disc w, disc thx] and, with a crack,
-    the six deformations delta = T^T q_e of the cracked element (node 1 minus
-    node 2 with the l theta arms, spec §1.5). The forces conjugate to y act on the
+    Local coordinates y = Lambda q: [disc v, disc w], with a crack the six
+    deformations delta = T^T q_e of the cracked element (node 1 minus node 2 with
+    the l theta arms, spec §1.5), and last the disc thx. The forces conjugate to y act on the
     free DOFs as Lambda^T f. ``lrp, lci, lval`` hold Lambda in CSR form.
     """
 
     def __init__(self, sys_: RotorSystem):
         cfg = sys_.cfg
         d = cfg.disc.node
-        rows = [[(sys_.index(d, V), 1.0)], [(sys_.index(d, W), 1.0)], [(sys_.index(d, TX), 1.0)]]
+        rows = [[(sys_.index(d, V), 1.0)], [(sys_.index(d, W), 1.0)]]
         self.crack_on = bool(cfg.crack.enabled)
         if self.crack_on:
             L = sys_.element_length
@@ -59,6 +59,7 @@ class LocalForces:
                 if i == 2:
                     terms.append((e[10], -L))      # delta_w = w1 - w2 - l thy2
                 rows.append([(int(j), c) for j, c in terms if j >= 0])
+        rows.append([(sys_.index(d, TX), 1.0)])     # disc thx last: read by no force, only output
         self.n = len(rows)
         self.lrp = np.cumsum([0] + [len(r) for r in rows]).astype(np.int64)
         self.lci = np.array([j for r in rows for j, _ in r], dtype=np.int64)
@@ -121,7 +122,7 @@ class LocalForces:
         """(first, end) of the local coordinates and the number of disc velocities the active forces read."""
         rub = bool(self.rubp[7])
         if self.crack_on:
-            return (0 if rub else 3), self.n, (2 if rub else 0)
+            return (0 if rub else 2), self.n - 1, (2 if rub else 0)
         return (0, 2, 2) if rub else (0, 0, 0)
 
     def args(self):

@@ -1,0 +1,2 @@
+class FeatureConfig: pass
+def window_features(*a, **k): raise NotImplementedError
