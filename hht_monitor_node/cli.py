@@ -4,6 +4,7 @@
     rotor-hht figures --config FILE.yaml --out DIR # vertical and torsional views of one configuration
     rotor-hht analyze FILE.npz --out DIR [--json]  # windows of four revolutions, HHT + FFT orders
     rotor-hht bench-hht [--json]                   # median HHT time of one window, one core
+    rotor-hht evaluate [--json] [--cases N] [--seed S]   # labelled sweep: confusion matrix of the detector
 """
 from __future__ import annotations
 
@@ -54,6 +55,23 @@ def register(subparsers) -> None:
     p.add_argument("--cpu", type=int, default=0, metavar="K", help="pin to core K (default 0; -1: do not pin)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=_cmd_bench)
+
+    from .evaluate import DEFAULT_CASES, DEFAULT_SEED
+    p = subparsers.add_parser("evaluate", help="score the fault detector on a seeded, labelled simulated sweep",
+                              description="Simulate a deterministic sweep of cases (speed, crack depth, clearance, "
+                                          "unbalance, noise; reduced model), classify each window and print the "
+                                          "confusion matrix, the balanced accuracy and the four paper cases.")
+    p.add_argument("--cases", type=int, default=DEFAULT_CASES, metavar="N",
+                   help=f"number of cases (default {DEFAULT_CASES})")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, metavar="S", help=f"sweep seed (default {DEFAULT_SEED})")
+    p.add_argument("--windows", type=int, default=2, metavar="K", help="four-revolution windows per case (default 2)")
+    p.add_argument("--workers", type=int, default=2, metavar="W", help="worker processes (default 2)")
+    p.add_argument("--estimate-tn", action="store_true",
+                   help="estimate the torsional natural frequency from each window instead of the configured one")
+    p.add_argument("--no-paper", action="store_true", help="skip the four paper cases")
+    p.add_argument("--cases-detail", action="store_true", help="with --json: include every case")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=_cmd_evaluate)
 
 
 def _error(msg: str) -> int:
@@ -167,4 +185,23 @@ def _cmd_bench(args) -> int:
               f"median {r['median_ms']:.2f} ms (p90 {r['p90_ms']:.2f}, min {r['min_ms']:.2f}) over "
               f"{r['repeats']} repeats; headroom {r['headroom']:.0f}x of the {r['window_s'] * 1e3:.0f} ms window "
               f"(target <= {r['target_ms']:g} ms); {r['pinning']}; {r['machine']}")
+    return 0
+
+
+def _cmd_evaluate(args) -> int:
+    from .evaluate import evaluate, format_report
+    progress = None
+    if not args.json and sys.stderr.isatty():
+        def progress(done, total):
+            print(f"\r{done}/{total} cases", end="" if done < total else "\n", file=sys.stderr, flush=True)
+    try:
+        rep = evaluate(args.cases, args.seed, windows=args.windows, workers=args.workers,
+                       paper=not args.no_paper, tn_mode="estimate" if args.estimate_tn else "config",
+                       progress=progress)
+    except ValueError as exc:
+        return _error(str(exc))
+    if args.json:
+        print(json.dumps(_clean_json(rep.as_dict(with_cases=args.cases_detail)), indent=1))
+    else:
+        print(format_report(rep))
     return 0

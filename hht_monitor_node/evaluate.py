@@ -34,12 +34,14 @@ from .features import FeatureConfig, window_features
 
 __all__ = ["CaseSpec", "CaseResult", "EvaluationReport", "make_cases", "simulate_case", "run_case",
            "evaluate", "confusion_matrix", "balanced_accuracy", "format_report", "paper_cases",
-           "DEFAULT_CASES", "DEFAULT_SEED", "PAPER_ECCENTRICITY_M"]
+           "DEFAULT_CASES", "DEFAULT_SEED", "PAPER_ECCENTRICITY_M", "TN_MODES", "add_noise"]
 
 DEFAULT_CASES = 120
 DEFAULT_SEED = 2009          # the reported seed; thresholds were tuned on seed 1 (docs/detector.md)
 PAPER_ECCENTRICITY_M = 1.0597e-5
 _KINDS = ("healthy", "crack", "rub", "crack_rub")
+#: how the detector gets the torsional natural frequency
+TN_MODES = ("config", "estimate")
 
 
 def _check_int(value, name: str, lo: int) -> int:
@@ -77,12 +79,14 @@ class CaseResult:
     predicted: list[str]
     scores: list[dict]
     contact_fraction: list[float]
+    contact_before: list[bool]
     seconds: float
 
     def as_dict(self) -> dict:
         return {"spec": self.spec.as_dict(), "clearance_m": self.clearance_m, "excursion_m": self.excursion_m,
                 "truth": self.truth, "predicted": self.predicted, "scores": self.scores,
-                "contact_fraction": self.contact_fraction, "seconds": round(self.seconds, 3)}
+                "contact_fraction": self.contact_fraction, "contact_before": self.contact_before,
+                "seconds": round(self.seconds, 3)}
 
 
 @dataclass
@@ -98,7 +102,15 @@ class EvaluationReport:
     paper_correct: bool
     runtime_s: float
     workers: int
+    tn_mode: str = "config"
     cases: list = field(default_factory=list, repr=False)
+
+    @property
+    def ring_only_windows(self) -> list:
+        """(case index, window, decision) of windows without contact but with contact in the guard
+        revolutions just before them (the torsional ring of that contact still shows)."""
+        return [(c.spec.index, w, c.predicted[w]) for c in self.cases for w in range(len(c.truth))
+                if c.contact_before[w] and "rub" not in c.truth[w]]
 
     def as_dict(self, with_cases: bool = False) -> dict:
         d = {"n_cases": self.n_cases, "seed": self.seed, "windows_per_case": self.windows_per_case,
@@ -107,7 +119,8 @@ class EvaluationReport:
              "accuracy": round(self.accuracy, 4), "recall": {k: (None if v is None else round(v, 4))
                                                              for k, v in self.recall.items()},
              "paper": self.paper, "paper_correct": self.paper_correct,
-             "runtime_s": round(self.runtime_s, 1), "workers": self.workers,
+             "runtime_s": round(self.runtime_s, 1), "workers": self.workers, "tn_mode": self.tn_mode,
+             "ring_only_windows": [list(r) for r in self.ring_only_windows],
              "targets": {"balanced_accuracy": 0.95, "paper_cases_correct": True},
              "targets_met": bool(self.balanced_accuracy >= 0.95 and self.paper_correct)}
         if with_cases:
@@ -167,15 +180,20 @@ def add_noise(x: np.ndarray, snr_db: float, rng: np.random.Generator) -> np.ndar
     return x + rng.standard_normal(x.size) * (s * 10.0 ** (-snr_db / 20.0))
 
 
-def simulate_case(spec: CaseSpec, *, windows: int = 2, warmup: float = 15.0, revolutions: int = 4) -> dict:
+def simulate_case(spec: CaseSpec, *, windows: int = 2, warmup: float = 20.0, revolutions: int = 4,
+                  guard: int = 3) -> dict:
     """Simulate one case: the rub-free run for the excursion, then the run with the stator.
 
-    Returns a dict with ``cfg``, ``clearance_m``, ``excursion_m``, ``fs``, ``f_rot``,
-    the noisy channels (``lateral_y_m``, ``lateral_z_m``, ``torsional_rad``,
-    ``shaft_angle_deg``), and per window ``contact_fraction`` and the labels.
+    The last ``guard`` revolutions of the warm-up are kept to tell whether the disc
+    touched the stator just before a window (its torsional ring then still shows).
+    Returns a dict with ``cfg``, ``clearance_m``, ``excursion_m``, ``fs``, ``f_rot``, the
+    noisy channels (``lateral_y_m``, ``lateral_z_m``, ``torsional_rad``) and
+    ``shaft_angle_deg`` of the analysed windows, and per window ``contact_fraction``,
+    ``contact_before`` (contact in the ``guard`` revolutions before it) and ``truth``.
     """
     from rotor_sim_node.model.simulate import run
     n_rev = revolutions * windows
+    guard = int(min(guard, math.floor(warmup)))
     base = _base_config(spec, warmup)
     free = run(base, revolutions=n_rev, model="reduced")
     oy, oz = base.rub.offset_y_m, base.rub.offset_z_m
@@ -183,15 +201,20 @@ def simulate_case(spec: CaseSpec, *, windows: int = 2, warmup: float = 15.0, rev
     excursion = float(er.max())
     half_orbit = 0.5 * float(er.max() - er.min())
     clearance = excursion + spec.rub_margin * half_orbit
-    cfg = base.replace(**{"rub.enabled": True, "rub.clearance_m": clearance})
-    res = run(cfg, revolutions=n_rev, model="reduced")
+    cfg = base.replace(**{"rub.enabled": True, "rub.clearance_m": clearance,
+                          "integration.warmup_revolutions": float(warmup - guard)})
+    res = run(cfg, revolutions=n_rev + guard, model="reduced")
+    g = 360 * guard
+    contact = res.contact
     rng = np.random.default_rng([spec.seed, spec.index, 7])
     win = 360 * revolutions
     out = {"cfg": cfg, "clearance_m": clearance, "excursion_m": excursion, "fs": float(res.sample_rate_hz),
-           "f_rot": float(cfg.speed_hz), "shaft_angle_deg": res.shaft_angle_deg.copy()}
+           "f_rot": float(cfg.speed_hz), "shaft_angle_deg": res.shaft_angle_deg[g:] - res.shaft_angle_deg[g]}
     for ch in ("lateral_y_m", "lateral_z_m", "torsional_rad"):
-        out[ch] = add_noise(getattr(res, ch), spec.snr_db, rng)
-    out["contact_fraction"] = [float(res.contact[w * win:(w + 1) * win].mean()) for w in range(windows)]
+        out[ch] = add_noise(getattr(res, ch)[g:], spec.snr_db, rng)
+    out["contact_fraction"] = [float(contact[g + w * win:g + (w + 1) * win].mean()) for w in range(windows)]
+    out["contact_before"] = [bool(contact[max(0, g + w * win - g):g + w * win].any()) if g else False
+                             for w in range(windows)]
     crack = spec.crack_depth > 0.0
     out["truth"] = [_label(crack, c > 0.0) for c in out["contact_fraction"]]
     return out
@@ -201,13 +224,23 @@ def _label(crack: bool, rub: bool) -> str:
     return "crack_rub" if crack and rub else "crack" if crack else "rub" if rub else "healthy"
 
 
+def _tn(tn_mode: str):
+    if tn_mode not in TN_MODES:
+        raise ValueError(f"tn_mode = {tn_mode!r} is invalid: allowed one of {', '.join(TN_MODES)}")
+    return _modal()[1] if tn_mode == "config" else None
+
+
 def run_case(spec: CaseSpec, detector_config: DetectorConfig | None = None, *, windows: int = 2,
-             warmup: float = 15.0, torsional_hz: float | None = None) -> CaseResult:
-    """Simulate one case and classify each of its windows (each window on its own, no hysteresis)."""
+             warmup: float = 20.0, tn_mode: str = "config") -> CaseResult:
+    """Simulate one case and classify each of its windows (each window on its own, no hysteresis).
+
+    ``tn_mode``: "config" gives the detector the torsional natural frequency of the
+    uncracked rotor (modal analysis); "estimate" lets it estimate it per window.
+    """
     t0 = time.perf_counter()
+    tn = _tn(tn_mode)
     sim = simulate_case(spec, windows=windows, warmup=warmup)
     dc = detector_config or DetectorConfig()
-    tn = _modal()[1] if torsional_hz is None else torsional_hz
     win = 1440
     predicted, scores = [], []
     for w in range(windows):
@@ -220,11 +253,12 @@ def run_case(spec: CaseSpec, detector_config: DetectorConfig | None = None, *, w
         scores.append({k: round(v, 3) for k, v in d.scores.items()})
     return CaseResult(spec=spec, clearance_m=sim["clearance_m"], excursion_m=sim["excursion_m"],
                       truth=sim["truth"], predicted=predicted, scores=scores,
-                      contact_fraction=sim["contact_fraction"], seconds=time.perf_counter() - t0)
+                      contact_fraction=sim["contact_fraction"], contact_before=sim["contact_before"],
+                      seconds=time.perf_counter() - t0)
 
 
 def _run_case_star(args):
-    return run_case(*args[:2], windows=args[2], warmup=args[3])
+    return run_case(*args[:2], windows=args[2], warmup=args[3], tn_mode=args[4])
 
 
 # --------------------------------------------------------------------------- metrics
@@ -247,13 +281,13 @@ def balanced_accuracy(confusion: np.ndarray) -> float:
     return float(np.mean(np.diag(c)[present] / rows[present]))
 
 
-def paper_cases(detector_config: DetectorConfig | None = None, *, warmup: float = 15.0,
-                torsional_hz: float | None = None) -> dict:
+def paper_cases(detector_config: DetectorConfig | None = None, *, warmup: float = 20.0,
+                tn_mode: str = "config") -> dict:
     """The decision on four revolutions (after ``warmup``) of each paper case, reduced model, no noise."""
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import run
     dc = detector_config or DetectorConfig()
-    tn = _modal()[1] if torsional_hz is None else torsional_hz
+    tn = _tn(tn_mode)
     out = {}
     for case in _KINDS:
         cfg = preset("paper", case).replace(**{"integration.model": "reduced",
@@ -266,8 +300,8 @@ def paper_cases(detector_config: DetectorConfig | None = None, *, warmup: float 
 
 
 def evaluate(n_cases: int = DEFAULT_CASES, seed: int = DEFAULT_SEED, *, detector_config: DetectorConfig | None = None,
-             windows: int = 2, warmup: float = 15.0, workers: int = 2, paper: bool = True,
-             progress=None) -> EvaluationReport:
+             windows: int = 2, warmup: float = 20.0, workers: int = 2, paper: bool = True,
+             tn_mode: str = "config", progress=None) -> EvaluationReport:
     """Run the sweep and score the detector (each window classified on its own).
 
     ``workers`` > 1 uses a process pool; results do not depend on it (every case
@@ -280,10 +314,13 @@ def evaluate(n_cases: int = DEFAULT_CASES, seed: int = DEFAULT_SEED, *, detector
     workers = _check_int(workers, "workers", 1)
     if isinstance(warmup, bool) or not isinstance(warmup, (int, float)) or not math.isfinite(warmup) or warmup < 0:
         raise ValueError(f"warmup = {warmup!r} is invalid: allowed a finite number of revolutions >= 0")
+    _tn(tn_mode)
+    if detector_config is not None and not isinstance(detector_config, DetectorConfig):
+        raise ValueError(f"detector_config = {detector_config!r} is invalid: allowed a DetectorConfig or None")
     dc = detector_config or DetectorConfig()
     t0 = time.perf_counter()
     specs = make_cases(n_cases, seed)
-    jobs = [(s, dc, windows, warmup) for s in specs]
+    jobs = [(s, dc, windows, warmup, tn_mode) for s in specs]
     results: list[CaseResult] = []
     if workers == 1:
         for k, j in enumerate(jobs):
@@ -303,18 +340,19 @@ def evaluate(n_cases: int = DEFAULT_CASES, seed: int = DEFAULT_SEED, *, detector
     cm = confusion_matrix(truth, pred)
     rows = cm.sum(axis=1)
     recall = {c: (float(cm[i, i] / rows[i]) if rows[i] else None) for i, c in enumerate(CLASSES)}
-    pap = paper_cases(dc, warmup=warmup) if paper else {}
+    pap = paper_cases(dc, warmup=warmup, tn_mode=tn_mode) if paper else {}
     return EvaluationReport(n_cases=n_cases, seed=seed, windows_per_case=windows, confusion=cm,
                             balanced_accuracy=balanced_accuracy(cm), accuracy=float(np.trace(cm) / max(1, cm.sum())),
                             recall=recall, paper=pap, paper_correct=bool(pap) and all(v == k for k, v in pap.items()),
-                            runtime_s=time.perf_counter() - t0, workers=workers, cases=results)
+                            runtime_s=time.perf_counter() - t0, workers=workers, tn_mode=tn_mode, cases=results)
 
 
 def format_report(rep: EvaluationReport) -> str:
     """The confusion matrix and the scores as text."""
     w = max(len(c) for c in CLASSES) + 2
     lines = [f"evaluation: {rep.n_cases} cases x {rep.windows_per_case} windows (seed {rep.seed}), "
-             f"{int(rep.confusion.sum())} windows, {rep.runtime_s:.1f} s on {rep.workers} worker(s)",
+             f"{int(rep.confusion.sum())} windows, {rep.runtime_s:.1f} s on {rep.workers} worker(s), "
+             f"torsional natural frequency: {rep.tn_mode}",
              "confusion matrix (rows: truth, columns: decision)",
              " " * w + "".join(f"{c:>{w}}" for c in CLASSES) + f"{'recall':>{w}}"]
     for i, c in enumerate(CLASSES):
@@ -323,6 +361,10 @@ def format_report(rep: EvaluationReport) -> str:
                      + f"{('-' if r is None else f'{100 * r:.1f}%'):>{w}}")
     lines.append(f"balanced accuracy {100 * rep.balanced_accuracy:.1f}% (target >= 95%), "
                  f"accuracy {100 * rep.accuracy:.1f}%")
+    ring = rep.ring_only_windows
+    if ring:
+        lines.append(f"{len(ring)} window(s) without contact right after a contact (ring still decaying): "
+                     + ", ".join(f"case {i} w{w} -> {p}" for i, w, p in ring))
     if rep.paper:
         lines.append("paper cases: " + ", ".join(f"{k} -> {v}{'' if k == v else ' (WRONG)'}"
                                                  for k, v in rep.paper.items())

@@ -16,8 +16,9 @@ samples, and no sample may be lost, so the node publishes RELIABLE with a
 KEEP_LAST depth of 1000 chunks (about 17 s at 1X = 14.64 Hz, 90 samples a
 chunk), VOLATILE. A RELIABLE writer matches both RELIABLE and BEST_EFFORT
 readers; a subscriber that must not lose samples uses the same profile.
-With ``real_time_factor`` 0 the node runs as fast as the readers acknowledge
-(``wait_for_all_acked``) so a slow subscriber does not fall out of the history.
+With ``real_time_factor`` 0 the node runs as fast as the readers acknowledge:
+every depth/4 chunks it waits (``wait_for_all_acked``, at most 2 s) so that a
+slow subscriber does not fall out of the history.
 
 Parameters: every config field (dotted names, see ``rotor_sim_node.ros_params``),
 read-only except speed_hz, rub.clearance_m and unbalance.*, which are applied
@@ -89,6 +90,13 @@ def _warmup(stream) -> None:
             continue
         if callable(getattr(mod, "warmup", None)):
             mod.warmup()
+
+
+try:
+    from rotor_sim_node.model.simulate import SimulationDiverged as _Diverged
+except ImportError:   # pragma: no cover - older model packages
+    class _Diverged(Exception):
+        pass
 
 
 def _duration(seconds: float) -> Duration:
@@ -382,6 +390,9 @@ def main(args=None, *, stream_factory: Callable | None = None) -> int:
     except (ConfigError, ParameterException) as exc:
         print(f"rotor_sim_node: error: invalid parameter: {exc}", file=sys.stderr)
         code = 2
+    except _Diverged as exc:
+        print(f"rotor_sim_node: error: the simulation diverged: {exc}", file=sys.stderr)
+        code = 1
     finally:
         if node is not None:
             node.destroy_node()

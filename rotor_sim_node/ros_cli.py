@@ -438,7 +438,7 @@ def _cmd_run(args) -> int:
         decisions.append(msg.data)
         print(f"hht_monitor: {_describe_fault(msg.data)}", flush=True)
 
-    node.create_subscription(String, FAULT_TOPIC, on_fault, 100)
+    fault_sub = None
     code = 0
     try:
         for name, cmd in cmds:
@@ -448,6 +448,11 @@ def _cmd_run(args) -> int:
         sim = procs["rotor_sim_node"]
         while sim.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.1)
+            if fault_sub is None and node.get_publishers_info_by_topic(FAULT_TOPIC):
+                # QoS of the monitor's publisher: with TRANSIENT_LOCAL nothing published before the
+                # match is lost (a new participant can take seconds to discover an older one).
+                fault_sub = node.create_subscription(String, FAULT_TOPIC, on_fault,
+                                                     _matching_qos(node, FAULT_TOPIC, depth=100))
             dead = [n for n, p in procs.items() if p is not sim and p.poll() is not None]
             if dead:
                 print(f"rotor-hht run: {', '.join(dead)} exited early (rc "

@@ -2,7 +2,8 @@
 
 Shows the interface ``rotor-hht run`` expects of the monitor: subscribe to the chunk
 topics with a QoS compatible with rotor_sim_node's (RELIABLE, KEEP_LAST 1000), publish
-decisions as std_msgs/String JSON on /hht_monitor/fault (RELIABLE), exit 0 on SIGINT/SIGTERM.
+decisions as std_msgs/String JSON on /hht_monitor/fault (RELIABLE, TRANSIENT_LOCAL, depth 100:
+a late-discovered subscriber still gets them), exit 0 on SIGINT/SIGTERM.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import rclpy  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
 from msgs_util.packing import VIBRATION_TOPIC, chunk_from_cdr  # noqa: E402
@@ -23,7 +25,8 @@ from rotor_sim_node.node import CHUNK_QOS  # noqa: E402
 def main() -> int:
     rclpy.init()
     node = rclpy.create_node("hht_monitor_node")
-    pub = node.create_publisher(String, "/hht_monitor/fault", 100)
+    pub = node.create_publisher(String, "/hht_monitor/fault", QoSProfile(
+        depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     state = {"samples": 0, "next": 1.0}
 
     def on_chunk(data: bytes):
