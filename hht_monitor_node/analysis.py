@@ -100,9 +100,36 @@ def window_summary(x, fs: float, f_rot: float, result=None, **hht_options) -> di
             "decision": None}
 
 
+def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int, n_win: int,
+               torsional_hz, detector_config) -> dict:
+    """Detector decision per analysis window (start sample -> decision dict), via the monitor
+    pipeline when the keyphasor angle is recorded (the same decisions as the ROS node)."""
+    from .detector import Detector
+    from .features import window_features
+    from .pipeline import run_arrays
+    out = {}
+    if "shaft_angle_deg" in arrays:
+        results, _ = run_arrays(arrays, fs, revolutions=revolutions, torsional_hz=torsional_hz,
+                                detector_config=detector_config)
+        for r in results:
+            d = r.as_dict()
+            out[r.first_index] = {k: d[k] for k in ("index", "decision", "level", "window_decision", "scores",
+                                                    "fired")}
+        return out
+    det = Detector(detector_config)
+    for w in range(n_win):
+        sl = slice(w * win, (w + 1) * win)
+        f = window_features(arrays["lateral_y_m"][sl], arrays["lateral_z_m"][sl], arrays["torsional_rad"][sl], fs,
+                            f_rot, torsional_hz=torsional_hz, config=det.config.features)
+        d = det.update(f).as_dict()
+        out[w * win] = {"index": w, **{k: d[k] for k in ("decision", "level", "window_decision", "scores", "fired")}}
+    return out
+
+
 def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, channels=None,
                    revolutions: int = 4, figures: bool = True, figure_windows: int = 1,
-                   source: str | None = None, hht_options: dict | None = None) -> dict:
+                   source: str | None = None, hht_options: dict | None = None,
+                   torsional_hz: float | None = None, detector_config=None) -> dict:
     """Analyse a recording window by window (``revolutions`` revolutions each, not overlapping).
 
     Parameters
@@ -124,8 +151,10 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
     dict
         JSON-ready: rates, window length, per channel a list of windows, each with
         ``imfs`` (mean IF and energy share), ``fft_orders``, ``fft_other_peaks`` and
-        ``decision`` (None: the detector is not part of this analysis), and the
-        figure paths.
+        ``decision`` (the detector's class for the window, None when the recording lacks
+        one of the three channels or the window was not analysed), ``decisions`` (scores,
+        level, fired rules per window) and the figure paths. ``torsional_hz`` is the
+        torsional natural frequency given to the detector (None: estimated per window).
     """
     fs = check_rate(fs, "fs")
     f_rot = check_rate(f_rot, "f_rot")
@@ -150,6 +179,11 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
               "window_samples": win, "n_windows": n_win, "unused_samples": n - n_win * win,
               "hht_options": opts, "channels": {}, "figures": []}
     angle = arrays.get("shaft_angle_deg")
+    decisions = {}
+    if all(c in arrays for c in CHANNELS):
+        decisions = _decisions({k: check_signal(arrays[k], k) if k in CHANNELS else arrays[k] for k in arrays},
+                               fs, f_rot, revolutions, win, n_win, torsional_hz, detector_config)
+    report["decisions"] = [decisions.get(w * win) for w in range(n_win)]
     for c in names:
         label, unit = CHANNELS.get(c, (c, ""))
         windows = []
@@ -158,6 +192,8 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
             r = hht(seg, fs, **opts)
             s = {"index": w, "start_sample": w * win}
             s.update(window_summary(seg, fs, f_rot, result=r))
+            if decisions.get(w * win) is not None:
+                s["decision"] = decisions[w * win]["decision"]
             windows.append(s)
             if figures and out is not None and w < figure_windows:
                 from .figures import four_panel_figure

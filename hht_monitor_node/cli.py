@@ -44,6 +44,10 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the analysis as JSON on stdout")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--revolutions", type=int, default=4, metavar="N", help="revolutions per window (default 4)")
+    p.add_argument("--torsional-hz", type=float, default=None, metavar="HZ",
+                   help="torsional natural frequency for the detector (default: the paper rotor's 95.35 Hz)")
+    p.add_argument("--estimate-tn", action="store_true",
+                   help="estimate the torsional natural frequency from each window instead")
     p.set_defaults(func=_cmd_analyze)
 
     p = subparsers.add_parser("bench-hht", help="time the HHT of one four-revolution window on one core",
@@ -152,10 +156,12 @@ def _clean_json(obj):
 
 def _cmd_analyze(args) -> int:
     from .analysis import analyze_arrays, load_recording
+    from .features import PAPER_TORSIONAL_HZ
+    tn = None if args.estimate_tn else (PAPER_TORSIONAL_HZ if args.torsional_hz is None else args.torsional_hz)
     try:
         arrays, fs, f_rot = load_recording(args.file)
         report = analyze_arrays(arrays, fs, f_rot, args.out, revolutions=args.revolutions,
-                                figures=not args.no_figures, source=Path(args.file).name)
+                                figures=not args.no_figures, source=Path(args.file).name, torsional_hz=tn)
     except ValueError as exc:
         return _error(str(exc))
     report = _clean_json(report)
@@ -167,7 +173,7 @@ def _cmd_analyze(args) -> int:
                 orders = " ".join(p["label"] for p in w["fft_orders"])
                 imfs = ", ".join(f"IMF{m['imf']} {m['mean_if_hz']} Hz {100 * (m['energy_share'] or 0):.0f}%"
                                  for m in w["imfs"])
-                print(f"{c} window {w['index']}: orders [{orders}]  {imfs}")
+                print(f"{c} window {w['index']}: orders [{orders}]  {imfs}  decision {w['decision']}")
         print(f"wrote {Path(args.out) / 'analysis.json'}")
     return 0
 

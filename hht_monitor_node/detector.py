@@ -21,6 +21,10 @@ the resonance, is not a rub). The lateral bursts can
 tip a borderline case but not make a rub on their own (0.2 < 0.5); likewise the
 3X whirl and the 1X IF fluctuation support a crack found by the 2X whirl.
 
+The lateral parts (the crack score, ``tn_lateral`` and the burst term) need a rotor
+response to measure against: if less than ``min_1x_share`` (1 %) of the lateral
+variance is at 1X (noise alone gives about 2 / N), they are set to 0.
+
 A fault is present in one window when its score >= ``decide`` (0.5).
 :class:`Detector` adds hysteresis: a fault becomes active when its score exceeds
 ``enter`` (0.6) and inactive when it falls below ``leave`` (0.4); in between it
@@ -64,10 +68,11 @@ def evidence(value: float, threshold: float, width: float) -> float:
     if not (isinstance(value, (int, float)) and math.isfinite(value)) or value <= 0.0:
         return 0.0
     k = math.log(9.0) / math.log(width)
-    r = threshold / value
-    x = k * math.log(r)
+    x = k * (math.log(threshold) - math.log(value))
     if x > 700:
         return 0.0
+    if x < -700:
+        return 1.0
     return 1.0 / (1.0 + math.exp(x))
 
 
@@ -112,6 +117,9 @@ class DetectorConfig:
     crack_3x_whirl: Rule = Rule("lat_3x_whirl", 0.03, 2.0)
     crack_if1x_fluct: Rule = Rule("if1x_fluct", 0.1, 2.0)
     crack_whirl2_weight: float = 0.7
+    #: below this share of the lateral variance at 1X there is no rotor response to measure orders
+    #: against (noise alone gives ~2/N): the crack score and the burst term are then 0
+    min_1x_share: float = 0.01
     #: one window: fault present when score >= decide
     decide: float = 0.5
     #: hysteresis: become active above enter, inactive below leave
@@ -126,6 +134,7 @@ class DetectorConfig:
                 _fail(f"DetectorConfig.{name}", getattr(self, name), "a Rule")
         _finite("DetectorConfig.rub_torsion_weight", self.rub_torsion_weight, 0.0, 1.0)
         _finite("DetectorConfig.crack_whirl2_weight", self.crack_whirl2_weight, 0.0, 1.0)
+        _finite("DetectorConfig.min_1x_share", self.min_1x_share, 0.0, 1.0)
         _finite("DetectorConfig.decide", self.decide, 0.0, 1.0, lo_open=True)
         _finite("DetectorConfig.enter", self.enter, 0.0, 1.0)
         _finite("DetectorConfig.leave", self.leave, 0.0, 1.0)
@@ -186,8 +195,10 @@ def _scores(features: dict, cfg: DetectorConfig) -> tuple[dict, dict]:
     rl = cfg.rub_tn_lateral.evaluate(features)
     rm = cfg.rub_tn_mod_depth.evaluate(features)
     rb = cfg.rub_burst_energy.evaluate(features)
+    share = features.get("lat_1x_share", 1.0)
+    gate = 1.0 if isinstance(share, (int, float)) and math.isfinite(share) and share >= cfg.min_1x_share else 0.0
     wt = cfg.rub_torsion_weight
-    rub = wt * min(max(rt["evidence"], rl["evidence"]), rm["evidence"]) + (1.0 - wt) * rb["evidence"]
+    rub = wt * min(max(rt["evidence"], rl["evidence"] * gate), rm["evidence"]) + (1.0 - wt) * rb["evidence"] * gate
     for e, w, how in ((rt, wt, "max(tn_share, tn_lateral)"), (rl, wt, "max(tn_share, tn_lateral)"),
                       (rm, wt, "min(presence, modulation)"), (rb, 1.0 - wt, "sum")):
         e["weight"] = w
@@ -197,10 +208,14 @@ def _scores(features: dict, cfg: DetectorConfig) -> tuple[dict, dict]:
     ci = cfg.crack_if1x_fluct.evaluate(features)
     w2 = cfg.crack_whirl2_weight
     wo = 0.5 * (1.0 - w2)
-    crack = w2 * c2["evidence"] + wo * (c3["evidence"] + ci["evidence"])
+    crack = (w2 * c2["evidence"] + wo * (c3["evidence"] + ci["evidence"])) * gate
     for e, w in ((c2, w2), (c3, wo), (ci, wo)):
         e["weight"] = w
         e["combine"] = "sum"
+    if not gate:
+        for e in (c2, c3, ci, rl, rb):
+            e["fired"] = False
+            e["combine"] = f"gated: lat_1x_share < {cfg.min_1x_share} (no 1X response)"
     return ({"crack": min(1.0, max(0.0, crack)), "rub": min(1.0, max(0.0, rub))},
             {"crack": [c2, c3, ci], "rub": [rt, rl, rm, rb]})
 

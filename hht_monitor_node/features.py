@@ -36,6 +36,9 @@ Features (keys of the dict; see ``docs/detector.md`` for the physics):
 ``tors_1x``, ``tors_2x``, ``tors_12_share``, ``tors_2x_1x``
     Torsional 1X and 2X amplitude relative to sqrt(2) x the torsional RMS (1 for a
     pure tone), the share of the torsional variance in 1X + 2X, and 2X / 1X.
+``lat_1x_share``
+    Share of the lateral variance (both planes) at 1X: about 1 for a healthy rotor,
+    about 2 / N for noise alone (then no order ratio below means anything).
 ``lat_y_2x``, ``lat_y_3x``, ``lat_z_2x``, ``lat_z_3x``
     Lateral 2X and 3X amplitude relative to 1X in each plane.
 ``lat_2x_whirl``, ``lat_3x_whirl``
@@ -71,8 +74,12 @@ import numpy as np
 from .hht import hht
 from .hht._checks import check_rate, check_signal
 
-__all__ = ["FeatureConfig", "window_features", "compute_features", "estimate_torsional_frequency",
+__all__ = ["PAPER_TORSIONAL_HZ", "FeatureConfig", "window_features", "compute_features", "estimate_torsional_frequency",
            "order_amplitudes", "whirl_components", "FEATURE_KEYS"]
+
+
+#: first torsional natural frequency of the paper's rotor (modal analysis of the model; paper: 95.5 Hz)
+PAPER_TORSIONAL_HZ = 95.35
 
 
 def _fail(name: str, value, allowed: str):
@@ -139,7 +146,7 @@ FEATURE_KEYS = (
     "f_rot_hz", "fs_hz", "torsional_hz", "tn_order",
     "tors_tn_share", "tors_tn_lateral", "tors_tn_mod_depth", "tors_tn_mod_order", "tors_tn_mod_periodicity",
     "tors_1x", "tors_2x", "tors_12_share", "tors_2x_1x",
-    "lat_y_2x", "lat_y_3x", "lat_z_2x", "lat_z_3x", "lat_2x_whirl", "lat_3x_whirl",
+    "lat_1x_share", "lat_y_2x", "lat_y_3x", "lat_z_2x", "lat_z_3x", "lat_2x_whirl", "lat_3x_whirl",
     "burst_rate", "burst_angle_spread_deg", "burst_energy",
     "if1x_fluct_y", "if1x_fluct_z", "if1x_fluct",
 )
@@ -420,6 +427,7 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     # lateral orders, per plane and as whirl
     cy = np.abs(order_amplitudes(yn, theta, (1, 2, 3)))
     cz = np.abs(order_amplitudes(zn, theta, (1, 2, 3)))
+    feats["lat_1x_share"] = 0.25 * float(cy[0] ** 2 + cz[0] ** 2)     # unit-variance channels: (A^2/2 + A^2/2) / 2
     feats["lat_y_2x"], feats["lat_y_3x"] = _ratio(cy[1], cy[0]), _ratio(cy[2], cy[0])
     feats["lat_z_2x"], feats["lat_z_3x"] = _ratio(cz[1], cz[0]), _ratio(cz[2], cz[0])
     feats["lat_2x_whirl"] = _ratio(abs(abs(fwd[1]) - abs(bwd[1])), r1)

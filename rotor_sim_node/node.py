@@ -64,6 +64,8 @@ _MODEL_NAMES = tuple(s.name for s in all_specs() if s.name not in _OWN)
 _DOUBLES = frozenset(s.name for s in all_specs() if isinstance(s.default, float))
 
 #: Profile of /rotor/vibration and /rotor/ground_truth (see the module docstring).
+_MATCH_GRACE_S = 1.0      # see RotorSimNode._ready
+
 CHUNK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
@@ -234,10 +236,24 @@ class RotorSimNode(Node):
         self._timer = self.create_timer(_TICK_S if self.rtf > 0 else 0.0, self._tick)
 
     def _ready(self) -> bool:
+        """True once ``wait_for_subscribers`` readers are matched on /rotor/vibration.
+
+        Discovery is not symmetric: the publisher can see a reader before that reader has
+        matched the publisher (and a recorder's second topic may match a little later), and
+        what is sent in between is lost to it. So sample 0 goes out only ``_MATCH_GRACE_S``
+        after the readers are there.
+        """
         if self._t_start is not None:
             return True
         if self.pub_vib.get_subscription_count() < self.wait_for:
+            self._matched_at = None
             return False
+        now = time.monotonic()
+        if self.wait_for > 0:
+            if getattr(self, "_matched_at", None) is None:
+                self._matched_at = now
+            if now - self._matched_at < _MATCH_GRACE_S:
+                return False
         self._t_start = self.stream.time_s
         return True
 

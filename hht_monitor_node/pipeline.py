@@ -1,0 +1,445 @@
+"""The monitor pipeline: chunks in, one HHT + detector result per window of four revolutions out.
+
+    pipe = MonitorPipeline(torsional_hz=95.35)
+    for chunk in chunks:                      # msgs_util.packing.Chunk (or a Float64MultiArray message)
+        for r in pipe.feed(chunk):            # WindowResult per completed window
+            print(r.index, r.decision, r.level, r.scores)
+    pipe.events, pipe.event_counts            # everything that went wrong, and how often
+
+The ROS node and the offline analysis of recordings both feed this class, so they
+give the same decisions for the same samples. Pure Python; no ROS.
+
+Windows by shaft angle. Window k holds the samples whose (unwrapped) keyphasor
+angle lies in ``[k W, (k + 1) W)`` with ``W = 360 x revolutions`` degrees. With one
+sample per degree that is 1440 samples at any speed; a speed change changes fs,
+not the window. An angle wrapped to [0, 360) is unwrapped (a drop of more than
+180 degrees is a new revolution; across a gap the revolutions lost are estimated
+from the gap's length and the last speed). A window is finished as soon as its
+last sample is in (the next sample would fall in window k + 1); it is analysed
+only if it is *complete and clean*:
+
+* it starts at its boundary (within 1.5 angle steps) - otherwise the stream started
+  or resumed inside it (reason ``incomplete``);
+* no samples missing inside it (``gap``), none of its samples duplicated (``duplicate``)
+  or out of order (``out_of_order``);
+* no NaN or inf in the channels used (``nan``);
+* one sample rate throughout (``fs_changed``);
+* the angle never runs backwards (``angle``) and the channels stay the same.
+
+Anything else is reported, never raised: every anomaly is a :class:`PipelineEvent`
+in ``pipeline.events`` (and counted in ``pipeline.event_counts``); a discarded window
+adds a ``window_discarded`` event naming its index and reason, and the events since
+the previous result travel with the next :class:`WindowResult`. A chunk that is not
+a valid chunk (or lacks the channels) is a ``malformed`` event. Stream order is
+checked with :class:`msgs_util.packing.StreamChecker`.
+
+The detector's hysteresis (:class:`~hht_monitor_node.detector.Detector`) runs over
+the analysed windows in order; a discarded window does not reset it.
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter, deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from msgs_util.packing import Chunk, StreamChecker, unpack_chunk
+
+from .detector import Detector, DetectorConfig
+from .features import compute_features
+
+__all__ = ["MonitorPipeline", "WindowResult", "PipelineEvent", "arrays_to_chunks", "run_arrays",
+           "DEFAULT_CHANNELS"]
+
+#: role -> channel name on the wire (msgs_util.packing.VIBRATION_CHANNELS)
+DEFAULT_CHANNELS = {"angle": "shaft_angle", "lateral_y": "lateral_y", "lateral_z": "lateral_z",
+                    "torsional": "torsional"}
+_ROLES = ("angle", "lateral_y", "lateral_z", "torsional")
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class PipelineEvent:
+    """One anomaly: kind, the first sample index it concerns, a count of samples, a detail text,
+    and the window index it discarded (``window_discarded``) or concerns (else None)."""
+
+    kind: str
+    first_index: int | None
+    count: int
+    detail: str = ""
+    window: int | None = None
+
+    def as_dict(self) -> dict:
+        return {"kind": self.kind, "first_index": self.first_index, "count": self.count,
+                "detail": self.detail, "window": self.window}
+
+
+@dataclass
+class WindowResult:
+    """HHT + detector outcome of one complete, clean window."""
+
+    index: int                    # window index: floor(angle / (360 x revolutions))
+    first_index: int              # sample index of the first and last sample
+    last_index: int
+    t0: float                     # time of the first sample, s
+    fs: float                     # sample rate, Hz
+    f_rot: float                  # shaft speed from the keyphasor, Hz
+    decision: str                 # healthy / crack / rub / crack_rub (after hysteresis)
+    level: str                    # OK / WARN / ERROR
+    window_decision: str          # this window alone
+    scores: dict
+    evidence: dict
+    features: dict
+    hhs: np.ndarray               # Hilbert-Huang energy map of lateral_y [time bin, freq bin], m^2 per bin
+    hhs_freq_edges_hz: np.ndarray
+    hhs_time_s: np.ndarray        # bin centres, s from the window start
+    processing_s: float
+    events: list = field(default_factory=list)   # PipelineEvents since the previous result
+
+    @property
+    def n(self) -> int:
+        return self.last_index - self.first_index + 1
+
+    def as_dict(self, with_hhs: bool = False) -> dict:
+        d = {"index": self.index, "first_index": self.first_index, "last_index": self.last_index,
+             "t0": self.t0, "fs": self.fs, "f_rot": self.f_rot, "decision": self.decision, "level": self.level,
+             "window_decision": self.window_decision, "scores": {k: round(v, 4) for k, v in self.scores.items()},
+             "fired": [f"{f}:{e['feature']}" for f in self.evidence for e in self.evidence[f] if e["fired"]],
+             "evidence": self.evidence, "features": self.features, "processing_s": self.processing_s,
+             "hhs_shape": list(self.hhs.shape), "events": [e.as_dict() for e in self.events]}
+        if with_hhs:
+            d["hhs"] = self.hhs.tolist()
+            d["hhs_freq_edges_hz"] = self.hhs_freq_edges_hz.tolist()
+            d["hhs_time_s"] = self.hhs_time_s.tolist()
+        return d
+
+
+class _Window:
+    __slots__ = ("k", "first", "t0", "fs", "bad", "parts", "n", "last_angle", "last_index", "start_ok")
+
+    def __init__(self, k, first, t0, fs):
+        self.k, self.first, self.t0, self.fs = k, first, t0, fs
+        self.bad: str | None = None
+        self.parts: list = []
+        self.n = 0
+        self.last_angle = math.nan
+        self.last_index = first - 1
+        self.start_ok = False
+
+    def taint(self, reason: str):
+        if self.bad is None:
+            self.bad = reason
+
+
+class MonitorPipeline:
+    """Buffer chunks into windows of ``revolutions`` revolutions by shaft angle; HHT + detector per window.
+
+    Parameters
+    ----------
+    detector_config : DetectorConfig, optional
+    revolutions : int
+        Revolutions per window (4: the paper's 1440 samples).
+    torsional_hz : float, optional
+        Torsional natural frequency from configuration; None estimates it per window.
+    channels : dict, optional
+        Wire channel names for the roles ``angle``, ``lateral_y``, ``lateral_z``,
+        ``torsional`` (default :data:`DEFAULT_CHANNELS`).
+    hhs_max_order, hhs_n_freq, hhs_time_bin
+        The HHS image: frequency axis 0 .. ``hhs_max_order`` x f_rot in ``hhs_n_freq``
+        bins, ``hhs_time_bin`` samples per time bin.
+    hht_options : dict, optional
+        Passed to the HHT.
+    max_events : int
+        Length of the ``events`` history kept (counts are kept for all).
+
+    Bad arguments raise ``ValueError``; bad data never raises (see the module notes).
+    """
+
+    def __init__(self, detector_config: DetectorConfig | None = None, revolutions: int = 4,
+                 torsional_hz: float | None = None, *, channels: dict | None = None, hhs_max_order: float = 20.0,
+                 hhs_n_freq: int = 100, hhs_time_bin: int = 8, hht_options: dict | None = None,
+                 max_events: int = 10000):
+        if detector_config is not None and not isinstance(detector_config, DetectorConfig):
+            raise ValueError(f"detector_config = {detector_config!r} is invalid: allowed a DetectorConfig or None")
+        if isinstance(revolutions, bool) or not isinstance(revolutions, (int, np.integer)) or not 1 <= revolutions <= 1000:
+            raise ValueError(f"revolutions = {revolutions!r} is invalid: allowed an integer in [1, 1000]")
+        if torsional_hz is not None and (isinstance(torsional_hz, bool) or not isinstance(torsional_hz, (int, float))
+                                         or not math.isfinite(torsional_hz) or torsional_hz <= 0):
+            raise ValueError(f"torsional_hz = {torsional_hz!r} is invalid: allowed None (estimate) or a "
+                             "finite frequency > 0 in Hz")
+        ch = dict(DEFAULT_CHANNELS)
+        if channels is not None:
+            if not isinstance(channels, dict) or set(channels) - set(_ROLES) or not all(
+                    isinstance(v, str) and v for v in channels.values()):
+                raise ValueError(f"channels = {channels!r} is invalid: allowed a dict of channel names for the "
+                                 f"roles {', '.join(_ROLES)}")
+            ch.update(channels)
+        if isinstance(hhs_max_order, bool) or not isinstance(hhs_max_order, (int, float)) or not (
+                math.isfinite(hhs_max_order) and hhs_max_order > 0):
+            raise ValueError(f"hhs_max_order = {hhs_max_order!r} is invalid: allowed a finite order > 0")
+        for name, v in (("hhs_n_freq", hhs_n_freq), ("hhs_time_bin", hhs_time_bin), ("max_events", max_events)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name} = {v!r} is invalid: allowed an integer >= 1")
+        self.config = detector_config or DetectorConfig()
+        self.revolutions = int(revolutions)
+        self.window_deg = 360.0 * self.revolutions
+        self.torsional_hz = None if torsional_hz is None else float(torsional_hz)
+        self.channels = ch
+        self.hhs_max_order = float(hhs_max_order)
+        self.hhs_n_freq = int(hhs_n_freq)
+        self.hhs_time_bin = int(hhs_time_bin)
+        self.hht_options = dict(hht_options or {})
+        self.detector = Detector(self.config)
+        self.checker = StreamChecker()
+        self.events: deque = deque(maxlen=int(max_events))
+        self.event_counts: Counter = Counter()
+        self.n_results = 0
+        self.n_discarded = 0
+        self._pending_events: list = []
+        self._win: _Window | None = None
+        self._closed_k: int | None = None      # last window index finished
+        self._offset = 0.0                      # added to the raw angle (unwrapping)
+        self._last_angle: float | None = None   # last unwrapped angle
+        self._last_index: int | None = None     # sample index of that angle
+        self._step: float | None = None         # degrees per sample
+
+    # ------------------------------------------------------------------ bookkeeping
+    def _event(self, kind: str, first_index, count: int = 0, detail: str = "", window=None) -> None:
+        e = PipelineEvent(kind, None if first_index is None else int(first_index), int(count), detail, window)
+        self.events.append(e)
+        self.event_counts[kind] += 1
+        self._pending_events.append(e)
+
+    def reset(self) -> None:
+        """Forget the stream (checker, partial window, angle tracking) and the hysteresis."""
+        self.detector.reset()
+        self.checker = StreamChecker()
+        self._win = None
+        self._closed_k = None
+        self._offset = 0.0
+        self._last_angle = self._last_index = self._step = None
+
+    @property
+    def pending_samples(self) -> int:
+        """Samples in the window being filled."""
+        return 0 if self._win is None else self._win.n
+
+    # ------------------------------------------------------------------ input
+    def feed(self, chunk) -> list[WindowResult]:
+        """Take one chunk (a :class:`~msgs_util.packing.Chunk` or a Float64MultiArray message);
+        return the windows it completed."""
+        try:
+            return self._feed(chunk)
+        except Exception as exc:  # noqa: BLE001 - the pipeline reports, it never raises on data
+            self._event("error", None, 0, f"{type(exc).__name__}: {exc}")
+            if self._win is not None:
+                self._win.taint("error")
+            return []
+
+    def _feed(self, chunk) -> list[WindowResult]:
+        if not isinstance(chunk, Chunk):
+            try:
+                chunk = unpack_chunk(chunk)
+            except ValueError as exc:
+                self._event("malformed", None, 0, str(exc))
+                return []
+        names = [self.channels[r] for r in _ROLES]
+        missing = [n for n in names if n not in chunk.channels]
+        if missing:
+            self._event("malformed", chunk.first_index, chunk.n,
+                        f"chunk lacks channel(s) {', '.join(missing)}: has {', '.join(chunk.channels)}")
+            return []
+        prev_next = self.checker.next_index
+        out: list[WindowResult] = []
+        for ev in self.checker.feed(chunk):
+            self._event(ev.kind, ev.first_index, ev.count, ev.detail)
+            if ev.kind in ("duplicate", "out_of_order"):
+                w = self._win
+                if w is not None and ev.first_index + ev.count > w.first and ev.first_index <= w.last_index:
+                    w.taint(ev.kind)
+            elif ev.kind == "gap" and self._win is not None:
+                self._win.taint("gap")
+            elif ev.kind == "channels_changed" and self._win is not None:
+                self._win.taint("channels_changed")
+        a, b = chunk.first_index, chunk.end_index
+        start = 0 if prev_next is None else max(0, prev_next - a)
+        if start >= chunk.n:
+            return out                                   # nothing new (duplicate or late samples)
+        cols = [chunk.channels.index(n) for n in names]
+        data = chunk.data[start:, cols]
+        idx0 = a + start
+        t0 = chunk.t0 + start / chunk.fs
+        angle = self._unwrap(data[:, 0], idx0, chunk.fs)
+        self._process(angle, data[:, 1:], idx0, t0, chunk.fs, out)
+        return out
+
+    def _unwrap(self, raw: np.ndarray, idx0: int, fs: float) -> np.ndarray:
+        """Unwrapped angle of each sample (NaN stays NaN); tracks the offset across chunks and gaps."""
+        a = raw.astype(np.float64, copy=True)
+        ok = np.isfinite(a)
+        if not ok.any():
+            return a
+        v = a[ok]
+        if v.size >= 2:
+            d = np.diff(v)
+            pos = d[d > -180.0]
+            if pos.size:
+                self._step = float(np.median(pos)) if np.median(pos) > 0 else self._step
+        # continue from the last known angle
+        first_i = idx0 + int(np.argmax(ok))
+        if self._last_angle is not None:
+            n_adv = first_i - self._last_index
+            step = self._step if self._step else 0.0
+            expected = self._last_angle + n_adv * step
+            guess = v[0] + self._offset
+            self._offset += 360.0 * round((expected - guess) / 360.0) if abs(expected - guess) > 180.0 else 0.0
+        drops = np.concatenate(([0.0], np.cumsum(np.where(np.diff(v) < -180.0, 360.0, 0.0))))
+        v = v + self._offset + drops
+        self._offset += drops[-1]
+        a[ok] = v
+        last = int(np.flatnonzero(ok)[-1])
+        self._last_angle = float(v[-1])
+        self._last_index = idx0 + last
+        return a
+
+    def _process(self, angle: np.ndarray, sig: np.ndarray, idx0: int, t0: float, fs: float, out: list) -> None:
+        n = angle.size
+        with np.errstate(invalid="ignore"):
+            k_all = np.floor(angle / self.window_deg + _EPS)
+        # samples with an unknown angle belong to the window of the previous sample
+        known = np.isfinite(k_all)
+        if not known.all():
+            self._event("nan", idx0 + int(np.argmax(~known)), int((~known).sum()), "shaft angle not finite")
+            fill = self._win.k if self._win is not None else (k_all[known][0] if known.any() else None)
+            if fill is None:
+                return
+            idx = np.where(known, np.arange(n), 0)
+            np.maximum.accumulate(idx, out=idx)
+            k_all = np.where(known[idx], k_all[idx], fill)
+        bad_sig = ~np.all(np.isfinite(sig), axis=1) | ~known
+        nan_sig = ~np.all(np.isfinite(sig), axis=1)
+        if nan_sig.any():
+            self._event("nan", idx0 + int(np.argmax(nan_sig)), int(nan_sig.sum()), "signal not finite")
+        k_all = k_all.astype(np.int64)
+        # runs of equal window index
+        cuts = np.flatnonzero(np.diff(k_all)) + 1
+        bounds = np.concatenate(([0], cuts, [n])).tolist()
+        for s, e in zip(bounds[:-1], bounds[1:]):
+            k = int(k_all[s])
+            w = self._win
+            if w is not None and k != w.k:
+                if k < w.k:
+                    self._event("angle", idx0 + s, e - s, f"shaft angle ran backwards into window {k} "
+                                                           f"while filling window {w.k}")
+                    w.taint("angle")
+                    continue
+                self._finish(out)
+                w = None
+            if w is None:
+                if self._closed_k is not None and k <= self._closed_k:
+                    self._event("angle", idx0 + s, e - s, f"samples for window {k}, already finished")
+                    continue
+                w = self._win = _Window(k, int(idx0 + s), float(t0 + s / fs), fs)
+                step = self._step if self._step else 1.0
+                a0 = angle[s] if np.isfinite(angle[s]) else math.nan
+                w.start_ok = bool(np.isfinite(a0) and a0 - k * self.window_deg < 1.5 * step)
+            if w.fs != fs:
+                w.taint("fs_changed")
+            if bad_sig[s:e].any():
+                w.taint("nan")
+            w.parts.append((angle[s:e], sig[s:e]))
+            w.n += e - s
+            w.last_index = int(idx0 + e - 1)
+            fin = angle[s:e][np.isfinite(angle[s:e])]
+            if fin.size:
+                w.last_angle = float(fin[-1])
+            step = self._step if self._step else 1.0
+            # finished when the next sample (one step on) falls in the next window
+            if np.isfinite(w.last_angle) and w.last_angle + step >= (w.k + 1) * self.window_deg - 0.25 * step:
+                self._finish(out)
+
+    # ------------------------------------------------------------------ one window
+    def _finish(self, out: list) -> None:
+        w = self._win
+        self._win = None
+        if w is None:
+            return
+        self._closed_k = w.k
+        reason = w.bad or (None if w.start_ok else "incomplete")
+        if reason is None and w.n < 64:
+            reason = "too_short"
+        if reason is not None:
+            self.n_discarded += 1
+            self._event("window_discarded", w.first, w.n, f"window {w.k} discarded: {reason}", window=w.k)
+            return
+        t_start = time.perf_counter()
+        angle = np.concatenate([p[0] for p in w.parts])
+        sig = np.concatenate([p[1] for p in w.parts])
+        fs = w.fs
+        f_rot = float((angle[-1] - angle[0]) / (w.n - 1) * fs / 360.0) if w.n > 1 else 0.0
+        if not (math.isfinite(f_rot) and 0 < f_rot < fs / 8):
+            self.n_discarded += 1
+            self._event("window_discarded", w.first, w.n, f"window {w.k} discarded: speed {f_rot!r} Hz "
+                                                          f"from the keyphasor is not usable", window=w.k)
+            return
+        try:
+            feats, hhts = compute_features(sig[:, 0], sig[:, 1], sig[:, 2], fs, f_rot, torsional_hz=self.torsional_hz,
+                                           config=self.config.features, shaft_angle_deg=angle,
+                                           hht_options=self.hht_options)
+            d = self.detector.update(feats)
+            hs = hhts["lateral_y"].spectrum(f_max=min(self.hhs_max_order * f_rot, fs / 2), n_freq=self.hhs_n_freq,
+                                            time_bin=self.hhs_time_bin)
+        except ValueError as exc:
+            self.n_discarded += 1
+            self._event("error", w.first, w.n, f"window {w.k}: {exc}", window=w.k)
+            self._event("window_discarded", w.first, w.n, f"window {w.k} discarded: error", window=w.k)
+            return
+        var_y = float(np.var(sig[:, 0]))            # the HHT ran on the normalised channel
+        events, self._pending_events = self._pending_events, []
+        self.n_results += 1
+        out.append(WindowResult(index=w.k, first_index=w.first, last_index=w.last_index, t0=w.t0, fs=fs, f_rot=f_rot,
+                                decision=d.decision, level=d.level, window_decision=d.window_decision,
+                                scores=d.scores, evidence=d.evidence, features=feats, hhs=hs.energy * var_y,
+                                hhs_freq_edges_hz=hs.freq_edges_hz, hhs_time_s=hs.time_s,
+                                processing_s=time.perf_counter() - t_start, events=events))
+
+
+# --------------------------------------------------------------------------- arrays -> chunks
+
+def arrays_to_chunks(arrays: dict, fs: float, *, chunk_size: int = 90, first_index: int = 0, t0: float | None = None,
+                     channels: dict | None = None) -> list[Chunk]:
+    """Cut a recording (simulator channel names: ``shaft_angle_deg``, ``lateral_y_m``, ``lateral_z_m``,
+    ``torsional_rad``) into vibration chunks of ``chunk_size`` samples."""
+    from msgs_util.packing import vibration_chunk
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise ValueError(f"chunk_size = {chunk_size!r} is invalid: allowed an integer >= 1")
+    keys = {"shaft_angle": "shaft_angle_deg", "lateral_y": "lateral_y_m", "lateral_z": "lateral_z_m",
+            "torsional": "torsional_rad"}
+    keys.update(channels or {})
+    missing = [v for v in keys.values() if v not in arrays]
+    if missing:
+        raise ValueError(f"arrays lacks {', '.join(missing)}: allowed a recording with {', '.join(keys.values())}")
+    cols = {k: np.asarray(arrays[v], dtype=np.float64) for k, v in keys.items()}
+    n = min(c.size for c in cols.values())
+    if t0 is None:
+        t = arrays.get("time_s")
+        t0 = float(np.asarray(t)[0]) if t is not None and np.size(t) else 0.0
+    out = []
+    for s in range(0, n, int(chunk_size)):
+        e = min(n, s + int(chunk_size))
+        out.append(vibration_chunk(fs, first_index + s, t0 + s / fs, shaft_angle=cols["shaft_angle"][s:e],
+                                   lateral_y=cols["lateral_y"][s:e], lateral_z=cols["lateral_z"][s:e],
+                                   torsional=cols["torsional"][s:e]))
+    return out
+
+
+def run_arrays(arrays: dict, fs: float, *, chunk_size: int = 90, pipeline: MonitorPipeline | None = None,
+               **pipeline_options) -> tuple[list[WindowResult], MonitorPipeline]:
+    """Feed a recording through a (new) :class:`MonitorPipeline` in chunks; return the results and the pipeline."""
+    pipe = pipeline if pipeline is not None else MonitorPipeline(**pipeline_options)
+    results: list[WindowResult] = []
+    for c in arrays_to_chunks(arrays, fs, chunk_size=chunk_size):
+        results.extend(pipe.feed(c))
+    return results, pipe
