@@ -339,8 +339,8 @@ def full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Lc, Uc, dinv, M
 
 
 @njit(cache=True, error_model="numpy")
-def reduced_run(n_samples, steps_per_sample, t0, dt, zr, zi, Ar, Ai, Br, Bi, PrT, PiT, XrT, XiT, XrM, XiM,
-                VrM, ViM, qs, Rres, RresT, q_lo, nq, nv, ubp, rubp, ck_on, ck, mask, work, ql, vl, fl, fprev, diag, gr, gi, mw,
+def reduced_run(n_samples, steps_per_sample, t0, dt, zr, zi, Ar, Ai, Br, Bi, PrT, PiT, XrT, XiT, VrT, ViT,
+                qs, Rres, q_lo, nq, nv, ubp, rubp, ck_on, ck, mask, work, ql, vl, fl, fprev, diag, gr, gi, mw,
                 out, limit):
     """Reduced model: kept complex modes, trapezoidal rule, static correction at the local coordinates.
 
@@ -352,8 +352,7 @@ def reduced_run(n_samples, steps_per_sample, t0, dt, zr, zi, Ar, Ai, Br, Bi, PrT
     from V = lambda X. The forces at t_{n+1} are evaluated at the predictor
     z* = A z_n + 2 B g_n (explicit pseudo-force); only the first nq local coordinates and nv
     disc velocities are predicted (coordinates q_lo..nq-1: what the active forces read). Arrays indexed [local, mode]
-    (PrT, XrT) or [mode, local] (XrM, VrM, RresT = Rres^T) so every inner loop is a unit-stride
-    multiply-add without a reduction; mw: 6 x nm scratch.
+    (PrT, XrT, ...) so the inner loops run over modes with unit stride; mw: 6 x nm scratch.
     """
     nm = zr.shape[0]
     nl = ql.shape[0]
@@ -372,25 +371,22 @@ def reduced_run(n_samples, steps_per_sample, t0, dt, zr, zi, Ar, Ai, Br, Bi, PrT
         for st in range(steps_per_sample):
             c, s = c * cdt - s * sdt, s * cdt + c * sdt
             if nq > 0:
-                for i in range(nv):
-                    vl[i] = 0.0
                 for m in range(nm):
                     pr[m] = Ar[m] * zr[m] - Ai[m] * zi[m] + 2.0 * (Br[m] * gr[m] - Bi[m] * gi[m])
                     pi[m] = Ar[m] * zi[m] + Ai[m] * zr[m] + 2.0 * (Br[m] * gi[m] + Bi[m] * gr[m])
-                # unit-stride multiply-adds over the coordinates (no reductions: they vectorise)
                 for i in range(q_lo, nq):
-                    ql[i] = qs[i]
-                for j in range(nl):
-                    f = fprev[1, j]
-                    for i in range(q_lo, nq):
-                        ql[i] += RresT[j, i] * f
-                for m in range(nm):
-                    a = pr[m]
-                    b = pi[m]
-                    for i in range(q_lo, nq):
-                        ql[i] += XrM[m, i] * a - XiM[m, i] * b
-                    for i in range(nv):
-                        vl[i] += VrM[m, i] * a - ViM[m, i] * b
+                    a0 = qs[i]
+                    a1 = 0.0
+                    for j in range(nl):
+                        a0 += Rres[i, j] * fprev[1, j]
+                    for m in range(nm):
+                        a1 += XrT[i, m] * pr[m] - XiT[i, m] * pi[m]
+                    ql[i] = a0 + a1
+                for i in range(nv):
+                    a1 = 0.0
+                    for m in range(nm):
+                        a1 += VrT[i, m] * pr[m] - ViT[i, m] * pi[m]
+                    vl[i] = a1
             unbalance_force(c, s, ubp, fl)
             if rubp[7] != 0.0:
                 if rub_into(ql, vl, rubp, work, fl, diag):

@@ -308,15 +308,13 @@ class ReducedIntegrator(_Base):
         Kinv_loc = Lam @ np.linalg.solve(s.K, Lam.T)
         kept_static = np.einsum("m,mi,mj->ij", wgt, Xq, -P / self.lam[:, None]).real
         self.Rres = np.ascontiguousarray(Kinv_loc - kept_static)
-        self.RresT = np.ascontiguousarray(self.Rres.T)
         self.X, self.Xinv, self.wgt = X, Xinv, wgt
         self.Ar, self.Ai = A.real.copy(), A.imag.copy()
         self.Br, self.Bi = Bm.real.copy(), Bm.imag.copy()
         c = np.ascontiguousarray
         self.PrT, self.PiT = c(P.real.T), c(P.imag.T)                     # (nl, nm)
         self.XrT, self.XiT = c((wgt[:, None] * Xq).real.T), c((wgt[:, None] * Xq).imag.T)
-        self.XrM, self.XiM = c(self.XrT.T), c(self.XiT.T)                  # (nm, nl)
-        self.VrM, self.ViM = c((wgt[:, None] * Xv).real), c((wgt[:, None] * Xv).imag)
+        self.VrT, self.ViT = c((wgt[:, None] * Xv).real.T), c((wgt[:, None] * Xv).imag.T)
         self.mw = np.zeros((6, len(self.keep)))
         self.qs = Lam @ self.q_static
         self.fprev = np.zeros((2, lf.n))
@@ -342,8 +340,8 @@ class ReducedIntegrator(_Base):
         lf = self.lf
         t_start = self.t
         bad = kr.reduced_run(n_samples, self.spd, self.t, self.dt, self.zr, self.zi, self.Ar, self.Ai,
-                             self.Br, self.Bi, self.PrT, self.PiT, self.XrT, self.XiT, self.XrM, self.XiM,
-                             self.VrM, self.ViM, self.qs, self.Rres, self.RresT, *lf.n_state, *lf.args(), lf.ql, lf.vl, lf.fl,
+                             self.Br, self.Bi, self.PrT, self.PiT, self.XrT, self.XiT, self.VrT, self.ViT,
+                             self.qs, self.Rres, *lf.n_state, *lf.args(), lf.ql, lf.vl, lf.fl,
                              self.fprev, lf.diag, self.gr, self.gi, self.mw, out, self.limit)
         self.t = t_start + n_samples * self.spd * self.dt
         self._check(bad, out, t_start)
