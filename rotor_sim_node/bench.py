@@ -50,16 +50,21 @@ def _cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
-def _rtf(cfg: RotorConfig, model: str, repeats: int, revolutions: float = 2.0) -> float:
+def _rtf(cfg: RotorConfig, model: str, repeats: int, samples: int = 72) -> dict:
+    """Real-time factor over ``repeats`` segments of ``samples`` samples: best and median.
+
+    The best segment is the machine's speed without interference from other processes
+    (a 2-core machine is rarely idle); the median shows what a loaded machine gives.
+    """
     integ = make_integrator(cfg, model)
     integ.advance(36)                   # compile (or load from cache) and settle
-    n = int(revolutions * 360)
-    best = float("inf")
+    times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        integ.advance(n)
-        best = min(best, time.perf_counter() - t0)
-    return (n / cfg.sample_rate_hz) / best
+        integ.advance(samples)
+        times.append(time.perf_counter() - t0)
+    sim = samples / cfg.sample_rate_hz
+    return {"best": sim / min(times), "median": sim / float(np.median(times))}
 
 
 def contact_windows(contact: np.ndarray) -> list:
@@ -121,7 +126,7 @@ def _child(mode: str) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def bench(cases=CASES, cfg: RotorConfig | None = None, repeats: int = 3, memory: bool = True) -> dict:
+def bench(cases=CASES, cfg: RotorConfig | None = None, repeats: int = 40, memory: bool = True) -> dict:
     """Measure; returns a JSON-ready dict (see module docstring)."""
     _one_core()
     report = {"machine": {"cpu": _cpu_name(), "python": platform.python_version(),
@@ -147,10 +152,14 @@ def bench(cases=CASES, cfg: RotorConfig | None = None, repeats: int = 3, memory:
 def format_report(r: dict) -> str:
     lines = [f"rotor-hht bench on {r['machine']['cpu']} (1 core of {r['machine']['cpu_count']}), "
              f"Python {r['machine']['python']}",
-             f"{'case':10s} {'full x RT':>10s} {'reduced x RT':>13s}  reduced error (RMS, rel.)"]
+             "real-time factor, best (median) of short segments; reduced-model error: RMS difference "
+             "from the full order over 4 revolutions / RMS of the full order's dynamic part",
+             f"{'case':10s} {'full x RT':>14s} {'reduced x RT':>15s}  reduced error"]
     for case, e in r["cases"].items():
         err = ", ".join(f"{k.rsplit('_', 1)[0]} {v * 100:.2g}%" for k, v in e["rms_error"].items())
-        lines.append(f"{case:10s} {e['full_rtf']:10.2f} {e['reduced_rtf']:13.2f}  {err}")
+        fu, re_ = e["full_rtf"], e["reduced_rtf"]
+        lines.append(f"{case:10s} {fu['best']:6.2f} ({fu['median']:5.2f}) {re_['best']:7.2f} ({re_['median']:5.2f})  "
+                     f"{err}")
         if "contact_window_max_diff_deg" in e:
             lines.append(f"{'':10s} contact windows (deg, per rev): full {e['contact_windows_full_deg']}")
             lines.append(f"{'':10s} reduced {e['contact_windows_reduced_deg']}; "

@@ -42,9 +42,9 @@ def _modal(args) -> int:
     if args.campbell:
         from .model.modal import campbell
         speeds = np.linspace(0.0, args.campbell_max, 21)
-        labels, freqs = campbell(cfg, speeds, n_per_kind=2, max_hz=args.max_hz)
+        labels, freqs = campbell(cfg, speeds, n_per_kind=2, max_hz=args.campbell_max_hz)
         from hht_monitor_node.figures import campbell_figure
-        campbell_figure(speeds, freqs, labels, args.campbell)
+        campbell_figure(speeds, freqs, labels, args.campbell, operating_speed_hz=cfg.speed_hz, orders=(1, 2, 3))
         print(f"Campbell diagram written to {args.campbell}")
     return 0
 
@@ -95,6 +95,7 @@ def register(sub) -> None:
     p.add_argument("--max-hz", type=float, default=1000.0)
     p.add_argument("--campbell", metavar="FILE.png", default=None, help="also write a Campbell diagram")
     p.add_argument("--campbell-max", type=float, default=60.0, help="highest speed of the Campbell diagram (Hz)")
+    p.add_argument("--campbell-max-hz", type=float, default=400.0, help="highest frequency of the Campbell diagram")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_modal)
 
@@ -113,7 +114,7 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="real-time factor of the full and reduced models per case")
     add_config_args(p, case=False)
     p.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=40, help="timed segments of 72 samples per model and case")
     p.add_argument("--no-memory", action="store_true", help="skip the 100-revolution peak-memory run")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_bench)

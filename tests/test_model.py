@@ -356,3 +356,19 @@ def test_default_config_is_the_paper():
     assert cfg.sample_rate_hz == pytest.approx(5270.4)
     assert cfg.dt_s == pytest.approx(1 / (50 * 360 * 14.64))
     assert cfg.crack_element == 6
+
+
+def test_campbell_data_and_figure(tmp_path):
+    from rotor_sim_node.model.modal import campbell
+    from rotor_sim_node.cli import main
+    speeds = np.linspace(0.0, 60.0, 7)
+    labels, f = campbell(preset(), speeds, n_per_kind=2, max_hz=400.0)
+    assert np.all(np.isfinite(f))
+    fw, bw = f[:, labels.index("forward 2")], f[:, labels.index("backward 2")]
+    assert fw[0] == pytest.approx(bw[0], rel=1e-5)            # degenerate at standstill
+    assert np.all(np.diff(fw) > 0) and np.all(np.diff(bw) < 0)  # gyroscopic stiffening / softening
+    tor = f[:, labels.index("torsional 1")]
+    assert np.allclose(tor, tor[0], rtol=1e-9)                  # torsion does not feel the spin
+    out = tmp_path / "c.png"
+    assert main(["modal", "--preset", "paper", "--campbell", str(out)]) == 0
+    assert out.stat().st_size > 10_000

@@ -83,18 +83,20 @@ def natural_frequencies(cfg: RotorConfig, speed_hz: float | None = None, max_hz:
 def campbell(cfg: RotorConfig, speeds_hz: np.ndarray, n_per_kind: int = 3, max_hz: float = 2000.0):
     """Frequencies (Hz) of the lowest modes of each kind against spin speed.
 
-    Returns (labels, freqs) with freqs of shape (len(speeds), len(labels)); NaN
-    where a kind has fewer modes below ``max_hz``.
+    Returns (labels, freqs) with freqs of shape (len(speeds), len(labels)); a mode
+    that leaves the range below ``max_hz`` at some speed is dropped.
     """
     sys_ = assemble(cfg)
     labels = [f"{kind} {i + 1}" for kind in ("forward", "backward", "torsional", "axial") for i in range(n_per_kind)]
     freqs = np.full((len(speeds_hz), len(labels)), np.nan)
     for i, sp in enumerate(speeds_hz):
         by = {"forward": [], "backward": [], "torsional": [], "axial": []}
-        for m in modes(sys_, float(sp), max_hz=max_hz):
+        # at standstill forward and backward whirl are degenerate: classify just above it
+        for m in modes(sys_, max(float(sp), 1e-3), max_hz=max_hz):
             by[m.kind].append(m.frequency_hz)
         for j, lab in enumerate(labels):
             kind, k = lab.rsplit(" ", 1)
             if int(k) - 1 < len(by[kind]):
                 freqs[i, j] = by[kind][int(k) - 1]
-    return labels, freqs
+    keep = ~np.isnan(freqs).any(axis=0)       # kinds with fewer modes below max_hz at some speed
+    return [lab for lab, k in zip(labels, keep) if k], freqs[:, keep]

@@ -1,0 +1,458 @@
+"""Monitor results as plain ROS 2 message fields: no rclpy, usable live and offline.
+
+    from hht_monitor_node.messages import (diagnostics_fields, fault_fields, hhs_image_fields,
+                                           pipeline_counts, to_ros)
+    for r in pipeline.feed(chunk):                                  # WindowResult
+        counts = pipeline_counts(pipeline)
+        diag = diagnostics_fields(r, stamp_ns, hardware_id="rotor", counts=counts)
+        fault = fault_fields(r, counts=counts)                      # {"data": "<JSON>"}
+        image = hhs_image_fields(r, stamp_ns)
+        rec.add(DIAGNOSTICS_TOPIC, DIAGNOSTIC_ARRAY_TYPE, diag, stamp_ns)   # msgs_util.mcap_io.McapRecorder
+        pub.publish(to_ros(diag, DiagnosticArray))                  # rclpy: fill the generated class
+
+Every ``*_fields`` function returns the fields of one message as nested dicts and
+lists of plain Python values (``int``, ``float``, ``str``, ``bytes``), in the form
+``McapRecorder.add`` encodes (mcap_ros2's convention: a ``byte`` field such as
+``DiagnosticStatus.level`` is an ``int``; ``uint8[]`` data is ``bytes``).
+:func:`to_ros` turns the same dicts into instances of the generated rclpy classes.
+So the node and the offline analysis of a recording publish / write identical
+messages for identical samples.
+
+Messages (the stable API; keys are only ever added)
+----------------------------------------------------
+``diagnostic_msgs/msg/DiagnosticArray`` on ``/diagnostics``
+    :func:`diagnostics_fields` (one window), :func:`waiting_diagnostics_fields`
+    (no window yet), :func:`stale_diagnostics_fields` (no data for a while):
+    two statuses,
+
+    * :data:`STATUS_NAME` ``"hht_monitor: rotor fault"``: level OK / WARN / ERROR
+      from the decision (healthy / one fault / crack_rub), STALE (3) when no data
+      arrives; key-values :data:`WINDOW_KEYS` (decision, scores, evidence, window,
+      samples, processing time ...) plus the counts (:func:`pipeline_counts`);
+    * :data:`STREAM_STATUS_NAME` ``"hht_monitor: input stream"``: WARN while
+      recent anomalies of the input (gap, duplicate, out_of_order, nan,
+      fs_changed, malformed, window_discarded ...) are being reported, naming
+      them in the message and in ``event.<n>`` key-values; OK otherwise; STALE
+      with the rotor-fault status.
+``std_msgs/msg/String`` on ``/hht_monitor/fault``
+    :func:`fault_fields`: ``{"data": json}``; :func:`fault_summary` gives the
+    object: ``time_s`` (end of the window: time of its last sample + 1/fs),
+    ``fault`` (the decision), ``confidence``, ``level``, ``window_decision``,
+    ``scores``, ``fired``, ``evidence``, ``window``, ``first_index``,
+    ``last_index``, ``t0``, ``fs``, ``f_rot``, ``processing_ms``, ``features``,
+    ``events`` (those since the previous window), ``hhs`` (the image's axes),
+    and ``counts`` when given. NaN / inf become ``null`` (strict JSON).
+``sensor_msgs/msg/Image`` on ``/hht_monitor/hhs``
+    :func:`hhs_image_fields`: ``rgb8``, one column per HHS time bin (left = window
+    start), one row per frequency bin (top row = highest frequency), colour =
+    ``colormap`` of ``10 log10(energy)`` over ``dynamic_range_db`` below the
+    window's maximum (black where the energy is 0). :func:`hhs_rgb` is the array.
+
+Confidence (:func:`confidence`): for each fault, the score when it is decided
+present, else 1 - score; the smallest of the two. 1 = both scores far from the
+decision, 0.5 = on the threshold (the hysteresis can hold a fault whose score
+has fallen below 0.5: the confidence is then below 0.5).
+"""
+from __future__ import annotations
+
+import array
+import importlib
+import json
+import math
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+__all__ = [
+    "STATUS_NAME", "STREAM_STATUS_NAME", "DIAGNOSTICS_TOPIC", "FAULT_TOPIC", "HHS_TOPIC",
+    "DIAGNOSTIC_ARRAY_TYPE", "STRING_TYPE", "IMAGE_TYPE", "OK", "WARN", "ERROR", "STALE", "LEVEL_NAMES",
+    "LEVEL_BYTES", "WINDOW_KEYS", "QUIET_EVENTS", "time_fields", "json_safe", "confidence", "fault_summary",
+    "fault_fields", "pipeline_counts", "window_status", "waiting_status", "stale_status", "stream_status",
+    "diagnostic_array", "diagnostics_fields", "waiting_diagnostics_fields", "stale_diagnostics_fields",
+    "hhs_rgb", "hhs_image_fields", "to_ros", "event_text",
+]
+
+STATUS_NAME = "hht_monitor: rotor fault"
+STREAM_STATUS_NAME = "hht_monitor: input stream"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+FAULT_TOPIC = "/hht_monitor/fault"
+HHS_TOPIC = "/hht_monitor/hhs"
+DIAGNOSTIC_ARRAY_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
+STRING_TYPE = "std_msgs/msg/String"
+IMAGE_TYPE = "sensor_msgs/msg/Image"
+
+#: diagnostic_msgs/DiagnosticStatus levels
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
+LEVEL_BYTES = {v: k for k, v in LEVEL_NAMES.items()}
+
+#: key-values of the rotor-fault status of a window, in this order (then the evidence, then the counts)
+WINDOW_KEYS = ("decision", "window_decision", "confidence", "score.crack", "score.rub", "fired", "window",
+               "first_sample", "last_sample", "window_start_s", "window_end_s", "speed_hz", "sample_rate_hz",
+               "torsional_hz", "processing_ms", "latency_ms")
+
+#: event kinds that do not make the input-stream status WARN (a monitor started mid-stream
+#: discards its first, incomplete window: expected, reported at the OK level)
+QUIET_EVENTS = ("incomplete",)
+
+
+# --------------------------------------------------------------------------- small helpers
+
+def time_fields(t_ns: int) -> dict:
+    """``builtin_interfaces/Time`` fields of a time in ns (e.g. ``time.time_ns()``)."""
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return {"sec": int(sec), "nanosec": int(nsec)}
+
+
+def _header(t_ns: int, frame_id: str = "") -> dict:
+    return {"stamp": time_fields(t_ns), "frame_id": str(frame_id)}
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` with numpy scalars / arrays as Python values and NaN / inf as None (strict JSON)."""
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if obj is None or isinstance(obj, str):
+        return obj
+    return str(obj)
+
+
+def _fmt(v: Any) -> str:
+    """Value text of a diagnostic key-value."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (float, np.floating)):
+        return f"{float(v):.6g}"
+    if isinstance(v, (list, tuple)):
+        return ", ".join(map(_fmt, v))
+    return str(v)
+
+
+def _kv(pairs: Iterable[tuple[str, Any]]) -> list[dict]:
+    return [{"key": str(k), "value": _fmt(v)} for k, v in pairs]
+
+
+def _status(level: int, message: str, hardware_id: str, values: list[dict], name: str = STATUS_NAME) -> dict:
+    return {"level": int(level), "name": name, "message": message, "hardware_id": str(hardware_id),
+            "values": values}
+
+
+def _faults(result) -> dict:
+    d = result.decision
+    return {"crack": d in ("crack", "crack_rub"), "rub": d in ("rub", "crack_rub")}
+
+
+def confidence(result) -> float:
+    """How clearly the window's scores support its decision, in [0, 1] (see the module notes)."""
+    present = _faults(result)
+    c = 1.0
+    for f, on in present.items():
+        s = float(result.scores.get(f, 0.0))
+        s = min(1.0, max(0.0, s)) if math.isfinite(s) else 0.0
+        c = min(c, s if on else 1.0 - s)
+    return c
+
+
+def event_text(e) -> str:
+    """One line naming a :class:`~hht_monitor_node.pipeline.PipelineEvent` (or its dict)."""
+    d = e if isinstance(e, Mapping) else e.as_dict()
+    where = "" if d.get("first_index") is None else f" at sample {d['first_index']}"
+    count = f" ({d['count']} samples)" if d.get("count") else ""
+    detail = f": {d['detail']}" if d.get("detail") else ""
+    return f"{d.get('kind', '?')}{where}{count}{detail}"
+
+
+def _event_dict(e) -> dict:
+    return dict(e) if isinstance(e, Mapping) else e.as_dict()
+
+
+def _is_quiet(e: Mapping) -> bool:
+    return e.get("kind") == "window_discarded" and any(f": {q}" in str(e.get("detail", "")) for q in QUIET_EVENTS)
+
+
+def pipeline_counts(pipeline, **extra) -> dict:
+    """Counters of a :class:`~hht_monitor_node.pipeline.MonitorPipeline` (and ``extra``) as a flat dict.
+
+    Keys: ``samples_received``, ``chunks_received``, ``first_sample_index``,
+    ``next_sample_index``, ``gaps``, ``missing_samples``, ``duplicate_samples``,
+    ``out_of_order_samples``, ``fs_changes``, ``windows_analysed``,
+    ``windows_discarded``, ``pending_samples``, ``events_total``, ``events.<kind>``
+    for every kind seen; then ``extra`` (e.g. ``malformed_messages``).
+    """
+    ch = pipeline.checker
+    out = {"samples_received": ch.n_samples, "chunks_received": ch.n_chunks,
+           "first_sample_index": ch.first_index if ch.first_index is not None else -1,
+           "next_sample_index": ch.next_index if ch.next_index is not None else -1,
+           "gaps": ch.n_gaps, "missing_samples": ch.n_missing, "duplicate_samples": ch.n_duplicate_samples,
+           "out_of_order_samples": ch.n_late_samples, "fs_changes": ch.n_fs_changes,
+           "windows_analysed": pipeline.n_results, "windows_discarded": pipeline.n_discarded,
+           "pending_samples": pipeline.pending_samples,
+           "events_total": int(sum(pipeline.event_counts.values()))}
+    for kind in sorted(pipeline.event_counts):
+        out[f"events.{kind}"] = int(pipeline.event_counts[kind])
+    out.update(extra)
+    return out
+
+
+# --------------------------------------------------------------------------- /hht_monitor/fault
+
+def _hhs_axes(result) -> dict:
+    edges = np.asarray(result.hhs_freq_edges_hz, dtype=float)
+    t = np.asarray(result.hhs_time_s, dtype=float)
+    return {"shape": [int(s) for s in np.shape(result.hhs)], "f_min_hz": float(edges[0]) if edges.size else 0.0,
+            "f_max_hz": float(edges[-1]) if edges.size else 0.0, "n_freq": int(max(edges.size - 1, 0)),
+            "n_time": int(t.size), "t_first_s": float(t[0]) if t.size else 0.0,
+            "t_last_s": float(t[-1]) if t.size else 0.0, "channel": "lateral_y",
+            "energy_max": float(np.max(result.hhs)) if np.size(result.hhs) else 0.0}
+
+
+def fault_summary(result, *, counts: Mapping | None = None, hardware_id: str | None = None,
+                  latency_s: float | None = None) -> dict:
+    """The JSON object of ``/hht_monitor/fault`` for one :class:`~hht_monitor_node.pipeline.WindowResult`."""
+    d = {
+        "time_s": round(result.t0 + result.n / result.fs, 6),
+        "fault": result.decision,
+        "confidence": round(confidence(result), 4),
+        "level": result.level,
+        "window_decision": result.window_decision,
+        "scores": {k: round(float(v), 4) for k, v in result.scores.items()},
+        "fired": [f"{f}:{e['feature']}" for f in result.evidence for e in result.evidence[f] if e.get("fired")],
+        "evidence": result.evidence,
+        "window": result.index,
+        "first_index": result.first_index,
+        "last_index": result.last_index,
+        "t0": result.t0,
+        "fs": result.fs,
+        "f_rot": result.f_rot,
+        "processing_ms": round(result.processing_s * 1e3, 3),
+        "features": result.features,
+        "events": [_event_dict(e) for e in result.events],
+        "hhs": _hhs_axes(result),
+    }
+    if latency_s is not None:
+        d["latency_ms"] = round(latency_s * 1e3, 3)
+    if hardware_id is not None:
+        d["hardware_id"] = hardware_id
+    if counts is not None:
+        d["counts"] = dict(counts)
+    return json_safe(d)
+
+
+def fault_fields(result, **kw) -> dict:
+    """``std_msgs/String`` fields: ``{"data": json.dumps(fault_summary(result, **kw))}``."""
+    return {"data": json.dumps(fault_summary(result, **kw), allow_nan=False, separators=(",", ":"))}
+
+
+# --------------------------------------------------------------------------- /diagnostics
+
+def _evidence_pairs(result) -> list[tuple[str, str]]:
+    out = []
+    for fault in ("crack", "rub"):
+        for e in result.evidence.get(fault, []):
+            v = e.get("value", 0.0)
+            out.append((f"evidence.{fault}.{e['feature']}",
+                        f"{_fmt(v)} (threshold {_fmt(e.get('threshold'))}, evidence {_fmt(e.get('evidence'))}"
+                        f"{', fired' if e.get('fired') else ''})"))
+    return out
+
+
+def window_status(result, *, hardware_id: str = "", counts: Mapping | None = None,
+                  latency_s: float | None = None) -> dict:
+    """The rotor-fault ``DiagnosticStatus`` of one window: level from the decision, :data:`WINDOW_KEYS`,
+    ``evidence.<fault>.<feature>``, then ``counts``."""
+    level = LEVEL_BYTES[result.level]
+    conf = confidence(result)
+    end_s = result.t0 + result.n / result.fs
+    fired = [f"{f}:{e['feature']}" for f in result.evidence for e in result.evidence[f] if e.get("fired")]
+    pairs = [("decision", result.decision), ("window_decision", result.window_decision),
+             ("confidence", round(conf, 4)), ("score.crack", round(float(result.scores.get("crack", 0.0)), 4)),
+             ("score.rub", round(float(result.scores.get("rub", 0.0)), 4)), ("fired", ", ".join(fired) or "none"),
+             ("window", result.index), ("first_sample", result.first_index), ("last_sample", result.last_index),
+             ("window_start_s", round(result.t0, 6)), ("window_end_s", round(end_s, 6)),
+             ("speed_hz", result.f_rot), ("sample_rate_hz", result.fs),
+             ("torsional_hz", result.features.get("torsional_hz", float("nan"))),
+             ("processing_ms", round(result.processing_s * 1e3, 3)),
+             ("latency_ms", "n/a" if latency_s is None else round(latency_s * 1e3, 3))]
+    pairs += _evidence_pairs(result)
+    pairs += list((counts or {}).items())
+    msg = (f"{result.decision} (crack {result.scores.get('crack', 0.0):.2f}, rub {result.scores.get('rub', 0.0):.2f}, "
+           f"confidence {conf:.2f}; window {result.index})")
+    return _status(level, msg, hardware_id, _kv(pairs))
+
+
+def waiting_status(*, hardware_id: str = "", counts: Mapping | None = None, message: str = "") -> dict:
+    """Rotor-fault status before the first window: OK, nothing decided yet (STALE until data arrives:
+    use :func:`stale_status`)."""
+    return _status(OK, message or "waiting for the first complete window", hardware_id,
+                   _kv([("decision", "none")] + list((counts or {}).items())))
+
+
+def stale_status(silent_s: float | None, *, hardware_id: str = "", counts: Mapping | None = None,
+                 last: Mapping | None = None, topic: str = "/rotor/vibration") -> dict:
+    """Rotor-fault status when no data arrived for ``silent_s`` seconds (None: never): STALE.
+
+    ``last`` is the previous window's status (its decision is repeated as ``last_decision``)."""
+    if silent_s is None:
+        msg = f"no data received on {topic}"
+    else:
+        msg = f"no data on {topic} for {silent_s:.1f} s"
+    pairs = [("decision", "stale"), ("silent_s", "never received" if silent_s is None else round(silent_s, 3))]
+    if last is not None:
+        lv = {kv["key"]: kv["value"] for kv in last.get("values", [])}
+        pairs += [("last_decision", lv.get("decision", "none")), ("last_window", lv.get("window", "none"))]
+    pairs += list((counts or {}).items())
+    return _status(STALE, msg, hardware_id, _kv(pairs))
+
+
+def stream_status(recent_events: Iterable = (), *, hardware_id: str = "", counts: Mapping | None = None,
+                  stale: bool = False, max_listed: int = 8) -> dict:
+    """The input-stream ``DiagnosticStatus``: WARN naming ``recent_events`` (PipelineEvents or dicts, e.g.
+    those of the last few seconds), OK without any (or with only :data:`QUIET_EVENTS`), STALE if ``stale``."""
+    evs = [_event_dict(e) for e in recent_events]
+    loud = [e for e in evs if not _is_quiet(e)]
+    kinds: dict[str, int] = {}
+    for e in loud:
+        kinds[e["kind"]] = kinds.get(e["kind"], 0) + 1
+    if stale:
+        level, msg = STALE, "no data"
+    elif loud:
+        level = WARN
+        msg = "input anomalies: " + ", ".join(f"{k} x{n}" if n > 1 else k for k, n in kinds.items())
+    else:
+        level, msg = OK, "contiguous" if not evs else "ok (" + "; ".join(event_text(e) for e in evs[-2:]) + ")"
+    pairs: list[tuple[str, Any]] = [("recent_events", len(loud)), ("recent_kinds", ", ".join(kinds) or "none")]
+    for i, e in enumerate(evs[-max_listed:]):
+        pairs.append((f"event.{i}", event_text(e)))
+    pairs += list((counts or {}).items())
+    return _status(level, msg, hardware_id, _kv(pairs), name=STREAM_STATUS_NAME)
+
+
+def diagnostic_array(statuses: Iterable[Mapping], stamp_ns: int, frame_id: str = "") -> dict:
+    """``diagnostic_msgs/DiagnosticArray`` fields holding ``statuses``."""
+    return {"header": _header(stamp_ns, frame_id), "status": [dict(s) for s in statuses]}
+
+
+def diagnostics_fields(result, stamp_ns: int, *, hardware_id: str = "", counts: Mapping | None = None,
+                       recent_events: Iterable | None = None, latency_s: float | None = None) -> dict:
+    """DiagnosticArray of one window: the rotor-fault status and the input-stream status.
+
+    ``recent_events`` defaults to the events that came with the window (``result.events``)."""
+    evs = result.events if recent_events is None else recent_events
+    return diagnostic_array([window_status(result, hardware_id=hardware_id, counts=counts, latency_s=latency_s),
+                             stream_status(evs, hardware_id=hardware_id, counts=counts)], stamp_ns)
+
+
+def waiting_diagnostics_fields(stamp_ns: int, *, hardware_id: str = "", counts: Mapping | None = None,
+                               recent_events: Iterable = (), message: str = "") -> dict:
+    """DiagnosticArray before the first window (data arriving)."""
+    return diagnostic_array([waiting_status(hardware_id=hardware_id, counts=counts, message=message),
+                             stream_status(recent_events, hardware_id=hardware_id, counts=counts)], stamp_ns)
+
+
+def stale_diagnostics_fields(stamp_ns: int, silent_s: float | None, *, hardware_id: str = "",
+                             counts: Mapping | None = None, last: Mapping | None = None) -> dict:
+    """DiagnosticArray when no data arrives: both statuses STALE."""
+    return diagnostic_array([stale_status(silent_s, hardware_id=hardware_id, counts=counts, last=last),
+                             stream_status((), hardware_id=hardware_id, counts=counts, stale=True)], stamp_ns)
+
+
+# --------------------------------------------------------------------------- /hht_monitor/hhs
+
+_LUTS: dict[str, np.ndarray] = {}
+
+
+def _lut(colormap: str) -> np.ndarray:
+    lut = _LUTS.get(colormap)
+    if lut is None:
+        from matplotlib import colormaps     # the colormap only (no figure, no backend)
+
+        try:
+            cmap = colormaps[colormap]
+        except KeyError:
+            raise ValueError(f"colormap = {colormap!r} is invalid: allowed a matplotlib colormap name "
+                             "such as 'viridis', 'inferno', 'jet'") from None
+        lut = _LUTS[colormap] = np.round(cmap(np.linspace(0.0, 1.0, 256))[:, :3] * 255.0).astype(np.uint8)
+    return lut
+
+
+def hhs_rgb(hhs: np.ndarray, *, colormap: str = "viridis", dynamic_range_db: float = 60.0) -> np.ndarray:
+    """Colour-mapped HHS: ``(n_freq, n_time, 3)`` uint8, top row = highest frequency.
+
+    ``hhs`` is ``[time bin, freq bin]`` (as in WindowResult). Colour = ``colormap`` of
+    ``10 log10(E / E_max)`` from ``-dynamic_range_db`` (bottom of the map) to 0 dB;
+    zero energy is black."""
+    if not (isinstance(dynamic_range_db, (int, float)) and math.isfinite(dynamic_range_db) and dynamic_range_db > 0):
+        raise ValueError(f"dynamic_range_db = {dynamic_range_db!r} is invalid: allowed a finite number > 0")
+    e = np.asarray(hhs, dtype=np.float64)
+    if e.ndim != 2:
+        raise ValueError(f"hhs shape {e.shape} is invalid: allowed a 2-D [time bin, freq bin] array")
+    img = np.ascontiguousarray(e.T[::-1])                 # rows = frequency, high at the top
+    img = np.where(np.isfinite(img) & (img > 0), img, 0.0)
+    peak = float(img.max()) if img.size else 0.0
+    lut = _lut(colormap)
+    out = np.zeros(img.shape + (3,), dtype=np.uint8)
+    if peak > 0:
+        pos = img > 0
+        db = np.full(img.shape, -np.inf)
+        db[pos] = 10.0 * np.log10(img[pos] / peak)
+        x = np.clip((db + dynamic_range_db) / dynamic_range_db, 0.0, 1.0)
+        out[pos] = lut[np.round(x[pos] * 255.0).astype(np.intp)]
+    return out
+
+
+def hhs_image_fields(result, stamp_ns: int, *, frame_id: str = "hht_monitor_hhs", colormap: str = "viridis",
+                     dynamic_range_db: float = 60.0) -> dict:
+    """``sensor_msgs/Image`` fields (rgb8) of the window's HHS (see :func:`hhs_rgb`)."""
+    rgb = hhs_rgb(result.hhs, colormap=colormap, dynamic_range_db=dynamic_range_db)
+    h, w = rgb.shape[:2]
+    return {"header": _header(stamp_ns, frame_id), "height": int(h), "width": int(w), "encoding": "rgb8",
+            "is_bigendian": 0, "step": int(3 * w), "data": rgb.tobytes()}
+
+
+# --------------------------------------------------------------------------- rclpy classes
+
+_CLASSES: dict[str, Any] = {}
+
+
+def _msg_class(spec: str):
+    """'diagnostic_msgs/DiagnosticStatus' (rosidl field type) -> the generated class (imported lazily)."""
+    cls = _CLASSES.get(spec)
+    if cls is None:
+        pkg, name = spec.split("/")[0], spec.split("/")[-1]
+        cls = _CLASSES[spec] = getattr(importlib.import_module(f"{pkg}.msg"), name)
+    return cls
+
+
+def to_ros(fields: Mapping, msg_cls):
+    """An instance of the generated message class ``msg_cls`` (e.g. ``DiagnosticArray``) filled from
+    ``fields`` (a dict as returned here; nested dicts and lists of dicts become nested messages;
+    an ``int`` for a ``byte`` field becomes ``bytes``). Duck-typed on ``get_fields_and_field_types``;
+    rclpy itself is not imported."""
+    msg = msg_cls() if isinstance(msg_cls, type) else msg_cls
+    types = msg.get_fields_and_field_types()
+    for name, value in fields.items():
+        if name not in types:
+            raise ValueError(f"{type(msg).__name__} has no field {name!r}: allowed {', '.join(types)}")
+        t = types[name]
+        if t == "byte" and isinstance(value, int):
+            value = bytes([value])
+        elif t == "sequence<uint8>" and isinstance(value, (bytes, bytearray, memoryview)):
+            value = array.array("B", value)          # fast path (the generated setter loops otherwise)
+        elif t.startswith("sequence<") and "/" in t:
+            inner = _msg_class(t[len("sequence<"):-1].split(",")[0])
+            value = [to_ros(v, inner) if isinstance(v, Mapping) else v for v in value]
+        elif "/" in t and isinstance(value, Mapping):
+            value = to_ros(value, getattr(msg, name))
+        setattr(msg, name, value)
+    return msg
