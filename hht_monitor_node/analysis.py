@@ -5,7 +5,7 @@ A recording is a dict of 1-D arrays named like the simulator's channels
 ``shaft_angle_deg``, ...), plus the sample rate and the shaft speed.
 :func:`analyze_arrays` does the work; loaders turn a file into
 ``(arrays, fs, f_rot)`` and are looked up by file suffix in :data:`LOADERS`
-(``.npz`` here; another module adds e.g. ``.mcap`` with :func:`register_loader`).
+(``.npz`` and ``.mcap`` here; more with :func:`register_loader`).
 """
 from __future__ import annotations
 
@@ -77,6 +77,17 @@ def load_npz(path) -> tuple[dict, float, float]:
 
 
 LOADERS[".npz"] = load_npz
+
+
+def _load_mcap(path) -> tuple[dict, float, float]:
+    """``.mcap``: the ``/rotor/vibration`` samples (:func:`hht_monitor_node.offline.load_mcap`).
+    ``rotor-hht analyze FILE.mcap`` does not come here: it runs the monitor pipeline on the chunks
+    (:func:`hht_monitor_node.offline.analyze_mcap`)."""
+    from .offline import load_mcap
+    return load_mcap(path)
+
+
+LOADERS[".mcap"] = _load_mcap
 
 
 def _num(v: float, digits: int = 6):

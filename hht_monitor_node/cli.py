@@ -3,6 +3,7 @@
     rotor-hht figures --preset paper --out DIR     # the seven figures of the paper's study
     rotor-hht figures --config FILE.yaml --out DIR # vertical and torsional views of one configuration
     rotor-hht analyze FILE.npz --out DIR [--json]  # windows of four revolutions, HHT + FFT orders
+    rotor-hht analyze FILE.mcap --out DIR [--json] # the monitor pipeline offline (hht_monitor_node.offline)
     rotor-hht bench-hht [--json]                   # median HHT time of one window, one core
     rotor-hht evaluate [--json] [--cases N] [--seed S]   # labelled sweep: confusion matrix of the detector
 """
@@ -39,7 +40,8 @@ def register(subparsers) -> None:
                               description="Split each channel of a recording into windows of four revolutions; "
                                           "per window report each IMF's mean instantaneous frequency and energy "
                                           "share and the FFT orders found; write figures and analysis.json.")
-    p.add_argument("file", metavar="FILE", help="recording (.npz; other formats as their loaders register)")
+    p.add_argument("file", metavar="FILE", help="recording: .npz, or .mcap (the monitor pipeline on its "
+                                                "/rotor/vibration chunks; writes DIR/<name>.results.mcap)")
     p.add_argument("--out", default="out/analysis", metavar="DIR", help="output folder (default out/analysis)")
     p.add_argument("--json", action="store_true", help="print the analysis as JSON on stdout")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
@@ -48,6 +50,11 @@ def register(subparsers) -> None:
                    help="torsional natural frequency for the detector (default: the paper rotor's 95.35 Hz)")
     p.add_argument("--estimate-tn", action="store_true",
                    help="estimate the torsional natural frequency from each window instead")
+    g = p.add_argument_group("MCAP recordings (hht_monitor_node.offline: the live monitor's pipeline)")
+    g.add_argument("--figure-windows", type=int, default=1, metavar="N",
+                   help="four-panel figures of the first N analysed windows (default 1; -1: all)")
+    g.add_argument("--no-summary", action="store_true", help="skip the per-channel HHT summary of each window")
+    g.add_argument("--no-hhs", action="store_true", help="leave the /hht_monitor/hhs images out of the results MCAP")
     p.set_defaults(func=_cmd_analyze)
 
     p = subparsers.add_parser("bench-hht", help="time the HHT of one four-revolution window on one core",
@@ -158,6 +165,9 @@ def _cmd_analyze(args) -> int:
     from .analysis import analyze_arrays, load_recording
     from .features import PAPER_TORSIONAL_HZ
     tn = None if args.estimate_tn else (PAPER_TORSIONAL_HZ if args.torsional_hz is None else args.torsional_hz)
+    if Path(args.file).suffix.lower() == ".mcap" or Path(args.file).is_dir():
+        from .offline import cmd_analyze_mcap
+        return cmd_analyze_mcap(args, tn)
     try:
         arrays, fs, f_rot = load_recording(args.file)
         report = analyze_arrays(arrays, fs, f_rot, args.out, revolutions=args.revolutions,

@@ -128,8 +128,8 @@ class DetectorConfig:
     features: FeatureConfig = field(default_factory=FeatureConfig)
 
     def __post_init__(self):
-        for name in ("rub_tn_share", "rub_tn_lateral", "rub_tn_mod_depth", "rub_burst_energy", "crack_2x_whirl", "crack_3x_whirl",
-                     "crack_if1x_fluct"):
+        for name in ("rub_tn_share", "rub_tn_lateral", "rub_tn_mod_depth", "rub_burst_energy", "crack_2x_whirl",
+                     "crack_3x_whirl", "crack_if1x_fluct"):
             if not isinstance(getattr(self, name), Rule):
                 _fail(f"DetectorConfig.{name}", getattr(self, name), "a Rule")
         _finite("DetectorConfig.rub_torsion_weight", self.rub_torsion_weight, 0.0, 1.0)

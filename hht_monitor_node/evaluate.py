@@ -19,7 +19,10 @@ not depend on how many others are drawn or on which worker runs it):
 The classes are drawn in turn (healthy, crack, rub, crack_rub, ...), so the design
 is balanced; the **labels come from the simulation's truth**: ``rub`` if the disc
 touched the stator in the analysed window (``Result.contact``), ``crack`` if the
-case has a crack. The simulator is the reduced model with a short warm-up.
+case has a crack. The simulator is the reduced model with 20 revolutions of warm-up,
+then two windows of four revolutions; the last 3 warm-up revolutions are kept to
+flag "ring-only" windows (contact just before, none in the window), which keep the
+strict label. Each window is classified on its own (no hysteresis).
 """
 from __future__ import annotations
 
@@ -30,7 +33,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .detector import CLASSES, DetectorConfig, classify_window
-from .features import FeatureConfig, window_features
+from .features import window_features
 
 __all__ = ["CaseSpec", "CaseResult", "EvaluationReport", "make_cases", "simulate_case", "run_case",
            "evaluate", "confusion_matrix", "balanced_accuracy", "format_report", "paper_cases",

@@ -69,7 +69,7 @@ __all__ = [
     "LEVEL_BYTES", "WINDOW_KEYS", "QUIET_EVENTS", "time_fields", "json_safe", "confidence", "fault_summary",
     "fault_fields", "pipeline_counts", "window_status", "waiting_status", "stale_status", "stream_status",
     "diagnostic_array", "diagnostics_fields", "waiting_diagnostics_fields", "stale_diagnostics_fields",
-    "hhs_rgb", "hhs_image_fields", "to_ros", "event_text",
+    "hhs_rgb", "hhs_image_fields", "to_ros", "event_text", "is_quiet_event",
 ]
 
 STATUS_NAME = "hht_monitor: rotor fault"
@@ -177,7 +177,9 @@ def _event_dict(e) -> dict:
     return dict(e) if isinstance(e, Mapping) else e.as_dict()
 
 
-def _is_quiet(e: Mapping) -> bool:
+def is_quiet_event(e) -> bool:
+    """True for an event that does not make the input-stream status WARN (:data:`QUIET_EVENTS`)."""
+    e = _event_dict(e)
     return e.get("kind") == "window_discarded" and any(f": {q}" in str(e.get("detail", "")) for q in QUIET_EVENTS)
 
 
@@ -320,7 +322,7 @@ def stream_status(recent_events: Iterable = (), *, hardware_id: str = "", counts
     """The input-stream ``DiagnosticStatus``: WARN naming ``recent_events`` (PipelineEvents or dicts, e.g.
     those of the last few seconds), OK without any (or with only :data:`QUIET_EVENTS`), STALE if ``stale``."""
     evs = [_event_dict(e) for e in recent_events]
-    loud = [e for e in evs if not _is_quiet(e)]
+    loud = [e for e in evs if not is_quiet_event(e)]
     kinds: dict[str, int] = {}
     for e in loud:
         kinds[e["kind"]] = kinds.get(e["kind"], 0) + 1
@@ -437,7 +439,7 @@ def _msg_class(spec: str):
 def to_ros(fields: Mapping, msg_cls):
     """An instance of the generated message class ``msg_cls`` (e.g. ``DiagnosticArray``) filled from
     ``fields`` (a dict as returned here; nested dicts and lists of dicts become nested messages;
-    an ``int`` for a ``byte`` field becomes ``bytes``). Duck-typed on ``get_fields_and_field_types``;
+    an ``int`` for a ``byte`` (rosidl ``octet``) field becomes ``bytes``). Duck-typed on ``get_fields_and_field_types``;
     rclpy itself is not imported."""
     msg = msg_cls() if isinstance(msg_cls, type) else msg_cls
     types = msg.get_fields_and_field_types()
@@ -445,7 +447,7 @@ def to_ros(fields: Mapping, msg_cls):
         if name not in types:
             raise ValueError(f"{type(msg).__name__} has no field {name!r}: allowed {', '.join(types)}")
         t = types[name]
-        if t == "byte" and isinstance(value, int):
+        if t in ("octet", "byte") and isinstance(value, int):
             value = bytes([value])
         elif t == "sequence<uint8>" and isinstance(value, (bytes, bytearray, memoryview)):
             value = array.array("B", value)          # fast path (the generated setter loops otherwise)

@@ -92,7 +92,7 @@ class WindowResult:
     scores: dict
     evidence: dict
     features: dict
-    hhs: np.ndarray               # Hilbert-Huang energy map of lateral_y [time bin, freq bin], m^2 per bin
+    hhs: np.ndarray               # Hilbert-Huang energy of lateral_y [time bin, freq bin], m^2 summed per bin
     hhs_freq_edges_hz: np.ndarray
     hhs_time_s: np.ndarray        # bin centres, s from the window start
     processing_s: float
@@ -163,7 +163,8 @@ class MonitorPipeline:
                  max_events: int = 10000):
         if detector_config is not None and not isinstance(detector_config, DetectorConfig):
             raise ValueError(f"detector_config = {detector_config!r} is invalid: allowed a DetectorConfig or None")
-        if isinstance(revolutions, bool) or not isinstance(revolutions, (int, np.integer)) or not 1 <= revolutions <= 1000:
+        if (isinstance(revolutions, bool) or not isinstance(revolutions, (int, np.integer))
+                or not 1 <= revolutions <= 1000):
             raise ValueError(f"revolutions = {revolutions!r} is invalid: allowed an integer in [1, 1000]")
         if torsional_hz is not None and (isinstance(torsional_hz, bool) or not isinstance(torsional_hz, (int, float))
                                          or not math.isfinite(torsional_hz) or torsional_hz <= 0):

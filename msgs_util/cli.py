@@ -1,5 +1,6 @@
 """``rotor-hht bag info FILE.mcap [--json]``, ``rotor-hht bag recover CUT.mcap OUT.mcap``,
-``rotor-hht bench-mcap [--json]``."""
+``rotor-hht bag report FILE.mcap --out DIR [--json]``, ``rotor-hht bench-mcap [--json]``,
+``rotor-hht bench-offline [FILE.mcap] [--json]``."""
 from __future__ import annotations
 
 import argparse
@@ -19,12 +20,38 @@ def register(subparsers) -> None:
     rec.add_argument("file", help="the (truncated) .mcap file")
     rec.add_argument("output", help="the new .mcap file")
     rec.set_defaults(func=_cmd_bag_recover)
+    rep = bag_sub.add_parser("report", help="bag info, decisions over time and four-panel figures of a recording",
+                             description="Write the bag info (text, JSON), a plot of the monitor's decisions over "
+                                         "time (from the recording's /hht_monitor/fault or /diagnostics messages "
+                                         "if present, else from the monitor pipeline run offline on "
+                                         "/rotor/vibration) and the four-panel figures of the first window(s).")
+    rep.add_argument("file", help="an .mcap file (complete or cut by a crash)")
+    rep.add_argument("--out", default="out/report", metavar="DIR", help="output folder (default out/report)")
+    rep.add_argument("--decisions", choices=("auto", "recorded", "offline"), default="auto",
+                     help="where the decisions come from (default auto: recorded if present, else offline)")
+    rep.add_argument("--figure-windows", type=int, default=1, metavar="N",
+                     help="four-panel figures of the first N analysed windows (default 1)")
+    rep.add_argument("--no-figures", action="store_true", help="no four-panel figures (the decisions plot stays)")
+    rep.add_argument("--json", action="store_true", help="print the report as JSON instead of text")
+    rep.set_defaults(func=_cmd_bag_report)
 
     bench = subparsers.add_parser("bench-mcap", help="benchmark MCAP recording speed vs. the live data rate")
     bench.add_argument("--seconds", type=float, default=60.0, help="seconds of data to record (default 60)")
     bench.add_argument("--compression", choices=("none", "zstd", "lz4"), default="none")
     bench.add_argument("--json", action="store_true", help="print JSON instead of text")
     bench.set_defaults(func=_cmd_bench)
+
+    bo = subparsers.add_parser("bench-offline", help="benchmark offline analysis of a recording vs. real time",
+                               description="Time rotor-hht analyze's work on a recording (default: the reference "
+                                           "bag bags/paper_crack_rub.mcap): MCAP decoding alone, the monitor "
+                                           "pipeline with the results MCAP, and with the per-channel HHT summary; "
+                                           "as multiples of real time (target >= 20x).")
+    bo.add_argument("file", nargs="?", default=None, help="the .mcap recording (default: the crack_rub reference bag)")
+    bo.add_argument("--repeats", type=int, default=3, metavar="N", help="timed repetitions, median (default 3)")
+    bo.add_argument("--seconds", type=float, default=60.0, metavar="S",
+                    help="without FILE: seconds of data (the reference bag repeated; default 60)")
+    bo.add_argument("--json", action="store_true", help="print JSON instead of text")
+    bo.set_defaults(func=_cmd_bench_offline)
 
 
 def _fmt_bytes(n: int) -> str:
@@ -46,33 +73,9 @@ def _cmd_bag_info(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(info, indent=2, default=str))
         return 0
-    state = "complete" if info["complete"] else f"INCOMPLETE ({info['stop_reason']})"
-    print(f"File:      {info['path']}")
-    print(f"Size:      {_fmt_bytes(info['bytes'])}, {info['chunks']} MCAP chunk(s), profile {info['profile']!r}, {state}")
-    print(f"Messages:  {info['messages']}")
-    print(f"Duration:  {info['duration_s']:.3f} s (log time)")
-    print("Topics:")
-    w = max((len(t) for t in info["topics"]), default=5)
-    for topic, t in info["topics"].items():
-        print(f"  {topic:<{w}}  {t['type']:<40} {t['count']:>8} msgs")
-    for topic, s in info["streams"].items():
-        print(f"Stream {topic}:")
-        if "error" in s:
-            print(f"  not in the rotor_hht wire format: {s['error']}")
-            continue
-        print(f"  fs {s['fs']!r} Hz, {s['samples']} samples in {s['chunks']} chunks "
-              f"(index {s['first_index']}..{s['last_index']}, {s['duration_s']:.3f} s of data)")
-        print(f"  channels: {', '.join(s['channels'])}")
-        if s["ok"]:
-            print("  no gaps, duplicates or reordering")
-        else:
-            print(f"  gaps: {s['gaps']} ({s['missing_samples']} samples missing), "
-                  f"out of order: {s['out_of_order_samples']} samples, duplicates: {s['duplicate_samples']} "
-                  f"samples, fs changes: {s['fs_changes']}")
-            for start, count in s["missing"][:20]:
-                print(f"    missing {count} samples from index {start}")
-            if len(s["missing"]) > 20:
-                print(f"    ... {len(s['missing']) - 20} more")
+    from .report import format_info
+
+    print(format_info(info))
     return 0 if info["complete"] else 1
 
 
@@ -104,3 +107,48 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               f"{r['samples_per_s'] / 1e6:.2f} M samples/s); read back {r.get('read_x_realtime', 0):.0f}x live, "
               f"verified={r.get('verified')}")
     return 0 if r.get("verified", True) else 1
+
+
+def _cmd_bag_report(args: argparse.Namespace) -> int:
+    from .mcap_io import McapError
+    from .report import bag_report, format_report
+
+    try:
+        rep = bag_report(args.file, args.out, decisions=args.decisions, figures=not args.no_figures,
+                         figure_windows=args.figure_windows)
+    except (McapError, ValueError, OSError) as exc:
+        print(f"rotor-hht bag report: error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(rep, indent=1, default=str))
+    else:
+        print(format_report(rep))
+        print(f"wrote {rep['files']['report_txt']}, {rep['files']['report_json']}")
+    return 0 if rep["info"]["complete"] else 1
+
+
+def _cmd_bench_offline(args: argparse.Namespace) -> int:
+    from hht_monitor_node.offline import bench_offline
+
+    from .mcap_io import McapError
+
+    try:
+        r = bench_offline(args.file, repeats=args.repeats, seconds=args.seconds)
+    except (McapError, ValueError, RuntimeError, OSError) as exc:
+        print(f"rotor-hht bench-offline: error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(r, indent=2))
+    else:
+        print(f"offline analysis of {r['recording']} ({r['data_s']:.2f} s of data, {r['windows']} windows), "
+              f"median of {r['repeats']}:")
+        print(f"  MCAP read + decode:                    {r['decode_x_realtime']:7.0f}x real time "
+              f"({1e3 * r['decode_s']:.1f} ms)")
+        print(f"  + monitor pipeline + results MCAP:     {r['pipeline_x_realtime']:7.1f}x real time "
+              f"({1e3 * r['pipeline_s']:.0f} ms; HHT + detector {r['window_processing_ms']:.1f} ms per window; "
+              f"target >= {r['target_x_realtime']:g}x)")
+        if "analyze_x_realtime" in r:
+            print(f"  + per-channel HHT summary (analyze):   {r['analyze_x_realtime']:7.1f}x real time "
+                  f"({1e3 * r['analyze_s']:.0f} ms)")
+        print(f"  machine: {r['machine']}; load average {r['load_average']}")
+    return 0 if r["ok"] else 1

@@ -58,6 +58,8 @@ def _simulate(args) -> int:
     out = args.out
     if not out.endswith(".npz"):
         raise ConfigError(f"--out = {out!r} is invalid: allowed a file name ending in .npz")
+    from pathlib import Path
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
     np.savez(out, sample_rate_hz=res.sample_rate_hz, speed_hz=cfg.speed_hz, config_yaml=dump_yaml(cfg),
              **res.arrays())
     print(f"wrote {out}: {len(res.time_s)} samples at {res.sample_rate_hz:g} Hz "

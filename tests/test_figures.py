@@ -91,7 +91,7 @@ def test_analyze_cli_on_a_synthetic_npz(tmp_path, capsys):
     assert report["window_samples"] == 1440 and report["n_windows"] == 2 and report["unused_samples"] == 100
     assert set(report["channels"]) == {"lateral_y_m", "lateral_z_m", "torsional_rad"}
     for w in report["channels"]["lateral_y_m"]["windows"]:
-        assert w["decision"] is None
+        assert w["decision"] in ("healthy", "crack", "rub", "crack_rub")
         assert [p["label"] for p in w["fft_orders"]] == ["1X", "2X"]
         top = max(w["imfs"], key=lambda m: m["energy_share"])
         assert 0.9 * FR < top["mean_if_hz"] < 1.6 * FR

@@ -1,0 +1,533 @@
+"""``hht_monitor_node``: the Hilbert-Huang rotor monitor as a ROS 2 node (a thin adapter).
+
+Raw CDR chunks of ``/rotor/vibration`` -> ``msgs_util.packing.chunk_from_cdr`` ->
+:class:`~hht_monitor_node.pipeline.MonitorPipeline` (windows of ``revolutions``
+revolutions by shaft angle, HHT, features, detector) -> messages built by
+:mod:`hht_monitor_node.messages`. No analysis here.
+
+Topics:
+
+* in ``/rotor/vibration`` (``std_msgs/Float64MultiArray``, a raw subscription with the
+  simulator's profile :data:`CHUNK_QOS`: RELIABLE, KEEP_LAST 1000, VOLATILE); with
+  ``record_input`` also ``/rotor/ground_truth``, recorded alongside the results.
+* out ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``) after every window and every
+  ``diagnostics_period_s``: ``hht_monitor: rotor fault`` (OK healthy, WARN crack or rub,
+  ERROR both, STALE when no data came for ``stale_timeout_s``) and
+  ``hht_monitor: input stream`` (WARN for ``event_hold_s`` after a gap, duplicate,
+  out-of-order chunk, NaN, sample-rate change, malformed message or discarded window,
+  naming it). Key-values: see :mod:`hht_monitor_node.messages`.
+* out ``/hht_monitor/fault`` (``std_msgs/String`` JSON per window: ``time_s``, ``fault``,
+  ``confidence``, scores, evidence, window ...; RELIABLE, TRANSIENT_LOCAL, depth 100).
+* out ``/hht_monitor/hhs`` (``sensor_msgs/Image`` rgb8: the HHS of the last window), if
+  ``publish_image``.
+
+Bad input never stops the node: the pipeline discards the affected window and reports;
+a message that is not a valid chunk is reported and skipped. With ``record`` set the
+node writes what it publishes (and, with ``record_input``, what it receives) to that
+MCAP file and closes it (summary included) on SIGINT / SIGTERM.
+
+``python -m hht_monitor_node.node --help`` lists the parameters; ``--params-yaml``
+prints a ``--params-file`` with every default.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections import deque
+from dataclasses import dataclass, fields
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float64MultiArray, String
+
+from hht_monitor_node import messages as M
+from hht_monitor_node.detector import DetectorConfig, Rule
+from hht_monitor_node.features import FeatureConfig
+from hht_monitor_node.pipeline import MonitorPipeline
+from msgs_util.packing import GROUND_TRUTH_TOPIC, MSG_TYPE, VIBRATION_TOPIC, chunk_from_cdr
+
+__all__ = ["HhtMonitorNode", "CHUNK_QOS", "FAULT_QOS", "ParamSpec", "param_specs", "detector_config_from",
+           "params_yaml", "main"]
+
+#: Subscription profile of the chunk topics: the simulator's publisher profile (RELIABLE,
+#: KEEP_LAST 1000 chunks = ~17 s at 14.64 Hz, VOLATILE), so that no sample is dropped.
+CHUNK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+#: /hht_monitor/fault: a late subscriber (the launcher) still gets the last 100 decisions.
+FAULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DEFAULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+_TICK_S = 0.1             # stale / periodic-diagnostics / recorder-flush timer
+INF = math.inf
+
+
+# --------------------------------------------------------------------------- parameters
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: object
+    description: str
+    range: tuple | None = None        # closed (lo, hi)
+    read_only: bool = True
+
+    @property
+    def constraints(self) -> str:
+        parts = [f"in [{self.range[0]}, {self.range[1]}]"] if self.range is not None else []
+        parts.append("read-only: fixed when the node starts" if self.read_only else "may change at run time")
+        return "; ".join(parts)
+
+
+def _detector_specs() -> list[ParamSpec]:
+    """``detector.*``: every field of :class:`DetectorConfig` (a Rule gives ``.threshold`` and ``.width``),
+    ``detector.features.*`` every field of :class:`FeatureConfig`; defaults from the dataclasses."""
+    specs = []
+    cfg = DetectorConfig()
+    for f in fields(DetectorConfig):
+        v = getattr(cfg, f.name)
+        if isinstance(v, Rule):
+            fault = f.name.split("_")[0]
+            specs.append(ParamSpec(f"detector.{f.name}.threshold", float(v.threshold),
+                                   f"{fault} rule on feature {v.feature}: threshold (evidence 0.5 there)",
+                                   (0.0, INF), False))
+            specs.append(ParamSpec(f"detector.{f.name}.width", float(v.width),
+                                   f"{fault} rule on feature {v.feature}: ramp width (evidence 0.9 at "
+                                   "threshold x width), > 1", (1.0, INF), False))
+        elif isinstance(v, FeatureConfig):
+            for g in fields(FeatureConfig):
+                w = getattr(v, g.name)
+                if isinstance(w, tuple):
+                    specs.append(ParamSpec(f"detector.features.{g.name}", [float(x) for x in w],
+                                           f"feature extraction: {g.name} (FeatureConfig)", None, False))
+                else:
+                    specs.append(ParamSpec(f"detector.features.{g.name}", float(w),
+                                           f"feature extraction: {g.name} (FeatureConfig)", (0.0, INF), False))
+        else:
+            specs.append(ParamSpec(f"detector.{f.name}", float(v), f"detector: {f.name} (DetectorConfig)",
+                                   (0.0, 1.0), False))
+    return specs
+
+
+def param_specs() -> list[ParamSpec]:
+    """Every parameter of the node (own ones first, then ``detector.*``)."""
+    return [
+        ParamSpec("hardware_id", "rotor", "hardware_id of the diagnostic statuses", None, False),
+        ParamSpec("revolutions", 4, "Revolutions per analysis window (4 = the paper's 1440 samples)", (1, 1000)),
+        ParamSpec("torsional_hz", 0.0, "Torsional natural frequency [Hz]; 0 = estimate it per window",
+                  (0.0, 1e6)),
+        ParamSpec("stale_timeout_s", 2.0, "Diagnostics go STALE after this long without data [s]",
+                  (0.01, 86400.0), False),
+        ParamSpec("event_hold_s", 5.0, "The input-stream status stays WARN this long after an anomaly [s]",
+                  (0.0, 86400.0), False),
+        ParamSpec("diagnostics_period_s", 1.0, "Diagnostics are also published at this period [s] "
+                  "(besides after every window)", (0.05, 3600.0)),
+        ParamSpec("publish_image", True, "Publish the HHS of each window on /hht_monitor/hhs", None, False),
+        ParamSpec("image_colormap", "viridis", "matplotlib colormap of the HHS image", None, False),
+        ParamSpec("image_dynamic_range_db", 60.0, "Energy range of the HHS image below its maximum [dB]",
+                  (1.0, 400.0), False),
+        ParamSpec("hhs_max_order", 20.0, "HHS frequency axis: 0 .. this x shaft speed", (0.5, 1000.0)),
+        ParamSpec("hhs_n_freq", 100, "HHS frequency bins (image height)", (2, 4096)),
+        ParamSpec("hhs_time_bin", 8, "Samples per HHS time bin (image width = window / this)", (1, 100000)),
+        ParamSpec("record", "", "Record the results (diagnostics, fault JSON, HHS images) to this MCAP file; "
+                  "'' = no recording"),
+        ParamSpec("record_hhs", True, "Also record the HHS images (with record)"),
+        ParamSpec("record_input", False, "Also record /rotor/vibration and /rotor/ground_truth as received "
+                  "(with record)"),
+    ] + _detector_specs()
+
+
+_SPECS = {s.name: s for s in param_specs()}
+_DOUBLES = frozenset(n for n, s in _SPECS.items() if isinstance(s.default, float))
+_DETECTOR = tuple(n for n in _SPECS if n.startswith("detector."))
+
+
+def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    d = ParameterDescriptor(name=spec.name, description=spec.description,
+                            additional_constraints=spec.constraints, read_only=spec.read_only)
+    if spec.range is not None and not isinstance(spec.default, bool):
+        lo, hi = spec.range
+        if isinstance(spec.default, int):
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    return d
+
+
+def detector_config_from(values: dict) -> DetectorConfig:
+    """A validated :class:`DetectorConfig` from ``detector.*`` parameter values (missing ones: defaults).
+    Raises ``ValueError`` naming the field."""
+    base = DetectorConfig()
+    kw = {}
+    for f in fields(DetectorConfig):
+        v = getattr(base, f.name)
+        p = f"detector.{f.name}"
+        if isinstance(v, Rule):
+            kw[f.name] = Rule(v.feature, float(values.get(p + ".threshold", v.threshold)),
+                              float(values.get(p + ".width", v.width)))
+        elif isinstance(v, FeatureConfig):
+            fk = {}
+            for g in fields(FeatureConfig):
+                w = values.get(f"{p}.{g.name}", getattr(v, g.name))
+                fk[g.name] = tuple(float(x) for x in w) if isinstance(getattr(v, g.name), tuple) else float(w)
+            kw[f.name] = FeatureConfig(**fk)
+        else:
+            kw[f.name] = float(values.get(p, v))
+    return DetectorConfig(**kw)
+
+
+def params_yaml() -> str:
+    """A ``--params-file`` YAML with every parameter at its default (nested by the dots)."""
+    import yaml
+
+    tree: dict = {}
+    for s in param_specs():
+        node = tree
+        *head, last = s.name.split(".")
+        for h in head:
+            node = node.setdefault(h, {})
+        node[last] = s.default
+    return ("# hht_monitor_node parameters (defaults). python -m hht_monitor_node.node --params-yaml\n"
+            + yaml.safe_dump({"/**": {"ros__parameters": tree}}, sort_keys=False))
+
+
+# --------------------------------------------------------------------------- the node
+
+class HhtMonitorNode(Node):
+    """Parameters, subscription, messages and diagnostics around a :class:`MonitorPipeline`.
+
+    ``qos`` is the subscription profile of the chunk topics (default :data:`CHUNK_QOS`).
+    """
+
+    def __init__(self, *, qos=None, node_name: str = "hht_monitor_node", **node_kwargs):
+        super().__init__(node_name, **node_kwargs)
+        self._coerce_overrides()
+        for s in param_specs():
+            self.declare_parameter(s.name, s.default, _descriptor(s))
+        p = {n: self.get_parameter(n).value for n in _SPECS}
+        det = detector_config_from({n: p[n] for n in _DETECTOR})
+        M.hhs_rgb([[1.0]], colormap=p["image_colormap"])          # validates the colormap name
+        self.hardware_id = str(p["hardware_id"])
+        self.stale_timeout_s = float(p["stale_timeout_s"])
+        self.event_hold_s = float(p["event_hold_s"])
+        self.period_s = float(p["diagnostics_period_s"])
+        self.publish_image = bool(p["publish_image"])
+        self.colormap = str(p["image_colormap"])
+        self.db_range = float(p["image_dynamic_range_db"])
+        self.pipe = MonitorPipeline(det, revolutions=int(p["revolutions"]),
+                                    torsional_hz=float(p["torsional_hz"]) or None,
+                                    hhs_max_order=float(p["hhs_max_order"]), hhs_n_freq=int(p["hhs_n_freq"]),
+                                    hhs_time_bin=int(p["hhs_time_bin"]))
+        self.recorder = None
+        self.record_path = str(p["record"])
+        self.record_hhs = bool(p["record_hhs"])
+        if self.record_path:
+            from msgs_util.mcap_io import McapRecorder, qos_profile_yaml
+
+            self.recorder = McapRecorder(self.record_path)
+            reg = [(M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, qos_profile_yaml(depth=10)),
+                   (M.FAULT_TOPIC, M.STRING_TYPE, qos_profile_yaml(durability="transient_local", depth=100))]
+            if self.record_hhs:
+                reg.append((M.HHS_TOPIC, M.IMAGE_TYPE, qos_profile_yaml(depth=10)))
+            if p["record_input"]:
+                reg += [(t, MSG_TYPE, qos_profile_yaml(depth=1000)) for t in (VIBRATION_TOPIC, GROUND_TRUTH_TOPIC)]
+            for topic, type_name, q in reg:
+                self.recorder.register_topic(topic, type_name, qos_profiles=q)
+
+        qos = qos or CHUNK_QOS
+        self.pub_diag = self.create_publisher(DiagnosticArray, M.DIAGNOSTICS_TOPIC, DEFAULT_QOS)
+        self.pub_fault = self.create_publisher(String, M.FAULT_TOPIC, FAULT_QOS)
+        self.pub_hhs = self.create_publisher(Image, M.HHS_TOPIC, DEFAULT_QOS)
+        self.sub = self.create_subscription(Float64MultiArray, VIBRATION_TOPIC, self._on_chunk, qos, raw=True)
+        self.sub_truth = None
+        if self.recorder is not None and p["record_input"]:
+            self.sub_truth = self.create_subscription(Float64MultiArray, GROUND_TRUTH_TOPIC, self._on_truth, qos,
+                                                      raw=True)
+
+        self.n_malformed = 0
+        self.n_windows_published = 0
+        self.latencies = deque(maxlen=1000)        # s, chunk source timestamp -> diagnostics
+        self.busy_s = 0.0                          # wall time spent in the chunk callback
+        self._recent: deque = deque(maxlen=256)    # (monotonic, event dict)
+        self._seen_events = 0
+        self._last_result = None
+        self._last_rx: float | None = None
+        self._t_start = time.monotonic()
+        self._last_pub = 0.0
+        self._stale = False
+
+        self.add_pre_set_parameters_callback(self._coerce_params)
+        self.add_on_set_parameters_callback(self._validate_params)
+        self.add_post_set_parameters_callback(self._apply_params)
+        self.create_timer(_TICK_S, self._on_timer)
+        self.get_logger().info(
+            f"monitoring {VIBRATION_TOPIC}: windows of {self.pipe.revolutions} revolutions, torsional "
+            f"{'estimated' if self.pipe.torsional_hz is None else f'{self.pipe.torsional_hz:g} Hz'}"
+            + (f", recording to {self.record_path}" if self.recorder else ""))
+
+    # ------------------------------------------------------------------ parameters
+
+    def _coerce_overrides(self) -> None:
+        """``-p stale_timeout_s:=3`` (an integer) for a double parameter is taken as 3.0."""
+        overrides = getattr(self, "_parameter_overrides", None)
+        if not isinstance(overrides, dict):
+            return
+        for name in _DOUBLES:
+            q = overrides.get(name)
+            if q is not None and q.type_ == Parameter.Type.INTEGER:
+                overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(q.value))
+
+    def _coerce_params(self, params):
+        return [Parameter(q.name, Parameter.Type.DOUBLE, float(q.value))
+                if q.name in _DOUBLES and q.type_ == Parameter.Type.INTEGER else q for q in params]
+
+    def _validate_params(self, params):
+        changes = {q.name: q.value for q in params}
+        if "image_colormap" in changes:
+            try:
+                M.hhs_rgb([[1.0]], colormap=str(changes["image_colormap"]))
+            except ValueError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        det = {n: v for n, v in changes.items() if n in _DETECTOR}
+        if det:
+            values = {n: self.get_parameter(n).value for n in _DETECTOR}
+            values.update(det)
+            try:
+                detector_config_from(values)
+            except ValueError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_params(self, params):
+        changes = {q.name: q.value for q in params}
+        if any(n in _DETECTOR for n in changes):
+            cfg = detector_config_from({n: self.get_parameter(n).value for n in _DETECTOR})
+            self.pipe.config = cfg                 # features of the next window
+            self.pipe.detector.config = cfg        # thresholds; the hysteresis state is kept
+            self.get_logger().info("detector: " + ", ".join(f"{k}={v}" for k, v in changes.items()
+                                                             if k in _DETECTOR))
+        for name, attr, conv in (("hardware_id", "hardware_id", str), ("stale_timeout_s", "stale_timeout_s", float),
+                                 ("event_hold_s", "event_hold_s", float), ("publish_image", "publish_image", bool),
+                                 ("image_colormap", "colormap", str), ("image_dynamic_range_db", "db_range", float)):
+            if name in changes:
+                setattr(self, attr, conv(changes[name]))
+
+    # ------------------------------------------------------------------ input
+
+    def _on_truth(self, data: bytes, info) -> None:
+        if self.recorder is not None:
+            self.recorder.add_raw(GROUND_TRUTH_TOPIC, MSG_TYPE, data, time.time_ns(), _source_ns(info))
+
+    def _on_chunk(self, data: bytes, info) -> None:
+        """Raw CDR of one chunk; ``info`` (rclpy MessageInfo) has its source timestamp (latency)."""
+        t0 = time.perf_counter()
+        self._last_rx = time.monotonic()
+        src_ns = _source_ns(info)
+        if self._stale:
+            self._stale = False
+            self.get_logger().info(f"data on {VIBRATION_TOPIC} again")
+        if self.recorder is not None and self.sub_truth is not None:
+            self.recorder.add_raw(VIBRATION_TOPIC, MSG_TYPE, data, time.time_ns(), src_ns)
+        try:
+            chunk = chunk_from_cdr(data)
+        except Exception as exc:  # noqa: BLE001 - any undecodable message is reported, never raised
+            self.n_malformed += 1
+            self._add_event({"kind": "malformed", "first_index": None, "count": 0,
+                             "detail": f"not a valid chunk ({len(data)} bytes): {str(exc)[:300]}", "window": None})
+            self._publish_state()
+            self.busy_s += time.perf_counter() - t0
+            return
+        results = self.pipe.feed(chunk)
+        loud = self._collect_events()
+        for r in results:
+            self._publish_window(r, src_ns)
+        if loud and not results:
+            self._publish_state()
+        self.busy_s += time.perf_counter() - t0
+
+    def _add_event(self, e: dict) -> None:
+        self._recent.append((time.monotonic(), e))
+        if not M.is_quiet_event(e):
+            self.get_logger().warning(f"input: {M.event_text(e)}", throttle_duration_sec=1.0)
+
+    def _collect_events(self) -> bool:
+        """Move the pipeline's new events into the recent list; True if any makes the stream status WARN."""
+        total = int(sum(self.pipe.event_counts.values()))
+        new = total - self._seen_events
+        self._seen_events = total
+        if new <= 0:
+            return False
+        evs = list(self.pipe.events)[-new:] if new <= len(self.pipe.events) else list(self.pipe.events)
+        loud = False
+        for e in evs:
+            d = e.as_dict()
+            self._add_event(d)
+            loud = loud or not M.is_quiet_event(d)
+        return loud
+
+    def _recent_events(self) -> list:
+        horizon = time.monotonic() - self.event_hold_s
+        while self._recent and self._recent[0][0] < horizon:
+            self._recent.popleft()
+        return [e for _, e in self._recent]
+
+    def counts(self) -> dict:
+        lat = sorted(self.latencies)
+        return M.pipeline_counts(self.pipe, malformed_messages=self.n_malformed,
+                                 latency_median_ms=round(lat[len(lat) // 2] * 1e3, 3) if lat else "n/a")
+
+    # ------------------------------------------------------------------ output
+
+    def _publish_window(self, r, src_ns: int | None) -> None:
+        now_ns = time.time_ns()
+        latency = (now_ns - src_ns) * 1e-9 if src_ns else None
+        if latency is not None:
+            self.latencies.append(latency)
+        counts = self.counts()
+        self._last_result = r
+        self._send(self.pub_fault, String, M.FAULT_TOPIC, M.STRING_TYPE,
+                   M.fault_fields(r, counts=counts, hardware_id=self.hardware_id, latency_s=latency), now_ns)
+        self._send(self.pub_diag, DiagnosticArray, M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE,
+                   M.diagnostics_fields(r, now_ns, hardware_id=self.hardware_id, counts=counts,
+                                        recent_events=self._recent_events(), latency_s=latency), now_ns)
+        if self.publish_image or (self.recorder is not None and self.record_hhs):
+            img = M.to_ros(M.hhs_image_fields(r, now_ns, colormap=self.colormap, dynamic_range_db=self.db_range),
+                           Image)
+            if self.publish_image:
+                self.pub_hhs.publish(img)
+            if self.recorder is not None and self.record_hhs:
+                self.recorder.add_raw(M.HHS_TOPIC, M.IMAGE_TYPE, serialize_message(img), now_ns)
+        self.n_windows_published += 1
+        self._last_pub = time.monotonic()
+
+    def _send(self, pub, cls, topic: str, type_name: str, fields_: dict, now_ns: int) -> None:
+        msg = M.to_ros(fields_, cls)
+        pub.publish(msg)
+        if self.recorder is not None:
+            self.recorder.add_raw(topic, type_name, serialize_message(msg), now_ns)
+
+    def _publish_state(self) -> None:
+        """Diagnostics between windows: STALE, waiting, or the last window again (current counts)."""
+        now_ns = time.time_ns()
+        counts = self.counts()
+        if self._stale:
+            silent = None if self._last_rx is None else time.monotonic() - self._last_rx
+            last = None if self._last_result is None else M.window_status(self._last_result,
+                                                                          hardware_id=self.hardware_id)
+            d = M.stale_diagnostics_fields(now_ns, silent, hardware_id=self.hardware_id, counts=counts, last=last)
+        elif self._last_result is None:
+            msg = "waiting for data" if self._last_rx is None else \
+                f"filling the first window ({self.pipe.pending_samples} samples)"
+            d = M.waiting_diagnostics_fields(now_ns, hardware_id=self.hardware_id, counts=counts,
+                                             recent_events=self._recent_events(), message=msg)
+        else:
+            d = M.diagnostic_array([M.window_status(self._last_result, hardware_id=self.hardware_id, counts=counts),
+                                    M.stream_status(self._recent_events(), hardware_id=self.hardware_id,
+                                                    counts=counts)], now_ns)
+        self._send(self.pub_diag, DiagnosticArray, M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, d, now_ns)
+        self._last_pub = time.monotonic()
+
+    def _on_timer(self) -> None:
+        now = time.monotonic()
+        ref = self._last_rx if self._last_rx is not None else self._t_start
+        if not self._stale and now - ref > self.stale_timeout_s:
+            self._stale = True
+            self.get_logger().warning(f"no data on {VIBRATION_TOPIC} for {now - ref:.1f} s: diagnostics STALE")
+            self._publish_state()
+        elif now - self._last_pub >= self.period_s:
+            self._publish_state()
+        if self.recorder is not None:
+            self.recorder.flush()
+
+    def close(self) -> None:
+        """Close the recording (summary written); idempotent."""
+        rec, self.recorder = self.recorder, None
+        if rec is not None:
+            rec.close()
+            self._say(f"recorded {rec.message_count} messages to {self.record_path}")
+
+    def _say(self, text: str) -> None:
+        """Log; after a signal shut the context down (no /rosout any more) on stderr."""
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:
+            print(f"[INFO] [{self.get_name()}]: {text}", file=sys.stderr, flush=True)
+
+    def destroy_node(self):
+        self.close()
+        c = self.counts()
+        self._say(f"{c['windows_analysed']} windows analysed, {c['windows_discarded']} discarded, "
+                  f"{c['samples_received']} samples, {c['events_total']} events, {self.n_malformed} malformed "
+                  f"messages; median latency {c['latency_median_ms']} ms")
+        return super().destroy_node()
+
+
+def _source_ns(info) -> int | None:
+    if isinstance(info, dict):
+        v = info.get("source_timestamp")
+        return int(v) if v else None
+    return None
+
+
+# --------------------------------------------------------------------------- main
+
+def _usage() -> str:
+    lines = ["usage: hht_monitor_node [--params-yaml] [--ros-args [--params-file FILE.yaml] [-p NAME:=VALUE ...]]",
+             "", __doc__.split("\n\n")[0], "", "  --params-yaml   print a params file with every default and exit",
+             "", "parameters (default; constraints):"]
+    for s in param_specs():
+        lines.append(f"  {s.name} ({s.default!r}; {s.constraints})")
+        lines.append(f"      {s.description}")
+    return "\n".join(lines)
+
+
+def main(args=None) -> int:
+    """Jazzy pattern: init, node, spin, clean shutdown on Ctrl-C / SIGTERM. Returns the exit code."""
+    argv = list(sys.argv if args is None else args)
+    ros_start = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    own = argv[1:ros_start]
+    if any(a in ("-h", "--help") for a in own):
+        print(_usage())
+        return 0
+    if "--params-yaml" in own:
+        print(params_yaml(), end="")
+        return 0
+    try:
+        rclpy.init(args=argv)
+    except _rclpy.RCLError as exc:     # e.g. a params file that does not parse
+        print(f"hht_monitor_node: error: cannot start ROS 2: {str(exc).strip()}", file=sys.stderr)
+        return 2
+    node = None
+    code = 0
+    try:
+        try:
+            node = HhtMonitorNode()
+        except (ValueError, ParameterException) as exc:     # McapError (record path) is a ValueError too
+            print(f"hht_monitor_node: error: invalid parameter: {exc}", file=sys.stderr)
+            return 2
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except _rclpy.RCLError:
+        if rclpy.ok():
+            raise
+        # SIGINT / SIGTERM shut the context down while a callback was publishing: a clean stop
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

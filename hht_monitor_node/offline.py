@@ -1,0 +1,624 @@
+"""Offline analysis of an MCAP recording with the live monitor's pipeline, without ROS.
+
+    rep = analyze_mcap("bags/paper_crack.mcap", "out/crack")      # dict, JSON-ready
+    run = run_mcap("bags/paper_crack.mcap")                       # OfflineRun: results, log times, pipeline
+
+The ``/rotor/vibration`` messages are decoded (:func:`msgs_util.packing.chunk_from_cdr`)
+and fed, one by one and in recorded (file) order, into a
+:class:`~hht_monitor_node.pipeline.MonitorPipeline` with the monitor node's defaults
+(four revolutions a window, the paper rotor's torsional natural frequency): what the
+live ``hht_monitor_node`` does with each message it receives, so the decisions are
+the live ones. A message that is not a valid chunk is fed as the decoded message, and
+the pipeline reports it (``malformed``) as the node would.
+
+:func:`analyze_mcap` adds, per analysed window, the per-channel HHT summary of
+:func:`hht_monitor_node.analysis.window_summary` (mean IF and energy share of each IMF,
+FFT orders), the four-panel figures, and a results MCAP ``<name>.results.mcap`` with the
+topics and types the live monitor publishes: ``/diagnostics``
+(``diagnostic_msgs/msg/DiagnosticArray``, status ``hht_monitor: rotor fault``),
+``/hht_monitor/fault`` (``std_msgs/msg/String``, the window's JSON) and
+``/hht_monitor/hhs`` (``sensor_msgs/msg/Image``, the Hilbert-Huang spectrum). Each
+result is logged at the ``log_time`` of the vibration message that completed its window.
+
+A recording cut by a crash (``kill -9``) is read up to its last complete MCAP chunk
+(:func:`msgs_util.mcap_io.read_raw`); the report says so (``truncated``,
+``stop_reason``) and how many samples of an unfinished last window were not analysed.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from msgs_util.mcap_io import McapError, McapRecorder, ScanInfo, qos_profile_yaml, read_raw
+from msgs_util.packing import (MSG_TYPE, VIBRATION_TOPIC, Chunk, chunk_from_cdr, chunk_to_cdr,
+                               decode_float64_multiarray_cdr)
+
+from .features import PAPER_TORSIONAL_HZ
+from .pipeline import DEFAULT_CHANNELS, MonitorPipeline, WindowResult
+
+__all__ = ["DIAGNOSTICS_TOPIC", "FAULT_TOPIC", "HHS_TOPIC", "STATUS_NAME", "RESULT_TYPES", "OfflineRun",
+           "iter_vibration", "run_mcap", "analyze_mcap", "write_results_mcap", "result_messages",
+           "load_mcap", "bench_offline", "results_path"]
+
+DIAGNOSTICS_TOPIC = "/diagnostics"
+FAULT_TOPIC = "/hht_monitor/fault"
+HHS_TOPIC = "/hht_monitor/hhs"
+STATUS_NAME = "hht_monitor: rotor fault"
+HARDWARE_ID = "hht_monitor_node"
+RESULT_TYPES = {DIAGNOSTICS_TOPIC: "diagnostic_msgs/msg/DiagnosticArray", FAULT_TOPIC: "std_msgs/msg/String",
+                HHS_TOPIC: "sensor_msgs/msg/Image"}
+#: wire channel -> the analysis' (simulator) channel name
+_ANALYSIS_NAMES = {"angle": "shaft_angle_deg", "lateral_y": "lateral_y_m", "lateral_z": "lateral_z_m",
+                   "torsional": "torsional_rad"}
+_SUMMARY_CHANNELS = ("lateral_y_m", "lateral_z_m", "torsional_rad")
+_UNITS = {"lateral_y_m": ("vertical", "m"), "lateral_z_m": ("horizontal", "m"), "torsional_rad": ("torsional", "rad")}
+
+
+def results_path(recording, out_dir) -> Path:
+    """``out_dir/<name>.results.mcap`` for ``recording`` ``<name>.mcap``."""
+    return Path(out_dir) / f"{Path(recording).stem}.results.mcap"
+
+
+def _clean(obj):
+    """NaN / inf -> None, numpy scalars -> Python, recursively (JSON-ready)."""
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    return obj
+
+
+# --------------------------------------------------------------------------- reading + pipeline
+
+def iter_vibration(path, topic: str = VIBRATION_TOPIC, info: ScanInfo | None = None):
+    """Yield ``(log_time_ns, item)`` for every message on ``topic`` in file order; ``item`` is a
+    :class:`Chunk`, or the decoded message (or None) when it is not a valid chunk."""
+    for raw in read_raw(path, topic, info):
+        if raw.type_name != MSG_TYPE:
+            raise McapError(f"{path}: topic {topic!r} has type {raw.type_name}, expected {MSG_TYPE}")
+        try:
+            item = chunk_from_cdr(raw.data)
+        except ValueError:
+            try:
+                item = decode_float64_multiarray_cdr(raw.data)
+            except ValueError:
+                item = None
+        yield raw.log_time_ns, item
+
+
+class _SampleBuffer:
+    """The recent chunks, to cut the samples of a finished window out again."""
+
+    def __init__(self, keep_samples: int):
+        self.keep = int(keep_samples)
+        self.chunks: list[Chunk] = []
+        self.n = 0
+
+    def add(self, c: Chunk) -> None:
+        self.chunks.append(c)
+        self.n += c.n
+        while self.chunks and self.n - self.chunks[0].n >= self.keep:
+            self.n -= self.chunks.pop(0).n
+
+    def window(self, a: int, b: int, channels: dict) -> dict | None:
+        """Arrays (analysis names) of samples a..b (first copy of each index), None if incomplete."""
+        n = b - a + 1
+        out = np.full((n, len(_ANALYSIS_NAMES)), np.nan)
+        have = np.zeros(n, dtype=bool)
+        roles = list(_ANALYSIS_NAMES)
+        for c in self.chunks:
+            lo, hi = max(a, c.first_index), min(b + 1, c.end_index)
+            if lo >= hi:
+                continue
+            try:
+                cols = [c.channels.index(channels[r]) for r in roles]
+            except ValueError:
+                continue
+            rows = np.arange(lo - a, hi - a)
+            new = ~have[rows]
+            src = c.data[lo - c.first_index:hi - c.first_index][:, cols]
+            out[rows[new]] = src[new]
+            have[rows[new]] = True
+        while self.chunks and self.chunks[0].end_index <= b + 1:      # done with these
+            self.n -= self.chunks.pop(0).n
+        if not have.all():
+            return None
+        return {_ANALYSIS_NAMES[r]: np.ascontiguousarray(out[:, j]) for j, r in enumerate(roles)}
+
+
+@dataclass
+class OfflineRun:
+    """What :func:`run_mcap` found: the results in order, the ``log_time`` of the message that
+    completed each, the window samples (if kept), the pipeline (events, counts) and the scan."""
+
+    path: str
+    results: list = field(default_factory=list)
+    log_times: list = field(default_factory=list)
+    samples: list = field(default_factory=list)           # per result: dict of arrays, or None
+    pipeline: MonitorPipeline | None = None
+    info: ScanInfo | None = None
+    messages: int = 0
+    first_log_ns: int | None = None
+    last_log_ns: int | None = None
+    decode_s: float = 0.0
+    pipeline_s: float = 0.0
+
+    @property
+    def truncated(self) -> bool:
+        return bool(self.info and self.info.truncated)
+
+
+def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | None = None,
+             keep_samples: bool = False, revolutions: int = 4, torsional_hz: float | None = PAPER_TORSIONAL_HZ,
+             detector_config=None, max_windows: int | None = None, **pipeline_options) -> OfflineRun:
+    """Feed every chunk on ``topic`` of the recording, in file order, into the monitor pipeline.
+
+    ``pipeline``: a configured :class:`MonitorPipeline` (default: a new one with the monitor
+    node's defaults, ``revolutions`` 4 and ``torsional_hz`` 95.35 Hz). ``keep_samples``: also
+    return the samples of every analysed window (for the HHT summary and the figures).
+    ``max_windows``: stop reading after that many results (None: read the whole recording).
+    """
+    pipe = pipeline if pipeline is not None else MonitorPipeline(
+        detector_config, revolutions=revolutions, torsional_hz=torsional_hz, **pipeline_options)
+    run = OfflineRun(path=str(path), pipeline=pipe, info=ScanInfo(str(path)))
+    buf = _SampleBuffer(keep_samples=int(3 * 360 * pipe.revolutions * 1.5)) if keep_samples else None
+    t_dec = t_pipe = 0.0
+    t = time.perf_counter()
+    for log_ns, item in iter_vibration(path, topic, run.info):
+        t1 = time.perf_counter()
+        t_dec += t1 - t
+        run.messages += 1
+        run.first_log_ns = log_ns if run.first_log_ns is None else run.first_log_ns
+        run.last_log_ns = log_ns
+        if buf is not None and isinstance(item, Chunk):
+            buf.add(item)
+        for r in pipe.feed(item):
+            run.results.append(r)
+            run.log_times.append(int(log_ns))
+            if buf is not None:
+                run.samples.append(buf.window(r.first_index, r.last_index, pipe.channels))
+        t = time.perf_counter()
+        t_pipe += t - t1
+        if max_windows is not None and len(run.results) >= max_windows:
+            break
+    run.decode_s, run.pipeline_s = t_dec + (time.perf_counter() - t), t_pipe
+    if run.messages == 0:
+        have = ", ".join(sorted(run.info.channels)) or "no topics"
+        raise McapError(f"{run.info.path}: no messages on topic {topic!r}; the file has: {have}")
+    return run
+
+
+# --------------------------------------------------------------------------- results as messages
+
+def _stamp(ns: int) -> dict:
+    sec, nsec = divmod(int(ns), 10**9)
+    return {"sec": sec, "nanosec": nsec}
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return repr(round(v, 6)) if math.isfinite(v) else "nan"
+    return str(v)
+
+
+def _fallback_messages(r: WindowResult, stamp_ns: int, with_hhs: bool) -> dict:
+    """Message-field dicts of one result (used until hht_monitor_node.messages exists)."""
+    from .detector import LEVEL_CODES
+    d = _clean(r.as_dict())
+    header = {"stamp": _stamp(stamp_ns), "frame_id": ""}
+    values = {"decision": r.decision, "window_decision": r.window_decision, "level": r.level,
+              "window": r.index, "first_index": r.first_index, "last_index": r.last_index, "t0_s": r.t0,
+              "fs_hz": r.fs, "f_rot_hz": r.f_rot, "score_crack": r.scores.get("crack"),
+              "score_rub": r.scores.get("rub"), "fired": ",".join(d["fired"]),
+              "processing_ms": 1e3 * r.processing_s}
+    values.update({f"feature.{k}": v for k, v in r.features.items()})
+    msg = (f"{r.decision} (window {r.index}: crack {r.scores.get('crack', 0):.2f}, "
+           f"rub {r.scores.get('rub', 0):.2f})")
+    out = {
+        DIAGNOSTICS_TOPIC: {"header": header, "status": [{
+            "level": LEVEL_CODES[r.level], "name": STATUS_NAME, "message": msg, "hardware_id": HARDWARE_ID,
+            "values": [{"key": k, "value": _fmt(v)} for k, v in values.items()]}]},
+        FAULT_TOPIC: {"data": json.dumps(d, separators=(",", ":"))},
+    }
+    if with_hhs:
+        img = np.ascontiguousarray(np.flipud(np.asarray(r.hhs, dtype=np.float32).T))  # rows: frequency, top = high
+        out[HHS_TOPIC] = {"header": {"stamp": _stamp(stamp_ns), "frame_id": "hht_monitor/hhs"},
+                          "height": int(img.shape[0]), "width": int(img.shape[1]), "encoding": "32FC1",
+                          "is_bigendian": 0, "step": int(img.shape[1] * 4), "data": img.tobytes()}
+    return out
+
+
+def result_messages(r: WindowResult, stamp_ns: int, with_hhs: bool = True) -> dict:
+    """``{topic: message-field dict}`` of one result, as the live monitor publishes it.
+
+    Uses ``hht_monitor_node.messages`` (the node's own conversion) when it provides
+    ``result_messages``; otherwise the same topics and types built here.
+    """
+    try:
+        from . import messages as _m                     # the live node's conversion
+    except ImportError:
+        _m = None
+    fn = getattr(_m, "result_messages", None) if _m is not None else None
+    if callable(fn):
+        out = fn(r, stamp_ns, with_hhs=with_hhs)
+        return {k: v for k, v in out.items() if with_hhs or k != HHS_TOPIC}
+    return _fallback_messages(r, stamp_ns, with_hhs)
+
+
+def write_results_mcap(path, results, log_times, *, hhs: bool = True, compression: str = "zstd") -> dict:
+    """Write ``/diagnostics``, ``/hht_monitor/fault`` (and ``/hht_monitor/hhs``) of every result to
+    ``path``, each at its ``log_time``; return the message count per topic."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    qos = qos_profile_yaml()
+    with McapRecorder(path, compression=compression, flush_every_s=None) as rec:
+        for topic, tname in RESULT_TYPES.items():
+            if hhs or topic != HHS_TOPIC:
+                rec.register_topic(topic, tname, qos_profiles=qos)
+        for r, ns in zip(results, log_times):
+            for topic, msg in result_messages(r, ns, with_hhs=hhs).items():
+                rec.add(topic, RESULT_TYPES[topic], msg, ns)
+        return rec.topic_counts()
+
+
+# --------------------------------------------------------------------------- the analysis
+
+def _window_record(r: WindowResult, log_ns: int) -> dict:
+    d = r.as_dict()
+    d.pop("hhs_shape", None)
+    d["t_end"] = r.t0 + (r.n - 1) / r.fs
+    d["log_time_ns"] = int(log_ns)
+    return d
+
+
+def _unwrapped(angle: np.ndarray) -> np.ndarray:
+    return np.rad2deg(np.unwrap(np.deg2rad(angle))) if angle.size else angle
+
+
+def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: int | None = 1,
+                 summary: bool = True, hhs: bool = True, results: bool = True,
+                 revolutions: int = 4, torsional_hz: float | None = PAPER_TORSIONAL_HZ, detector_config=None,
+                 hht_options: dict | None = None, topic: str = VIBRATION_TOPIC, max_windows: int | None = None,
+                 write_json: bool = True) -> dict:
+    """Run the monitor pipeline over a recording; return the report (JSON-ready dict).
+
+    Parameters
+    ----------
+    out_dir : path, optional
+        Where ``<name>.results.mcap``, the figures and ``analysis.json`` go (nothing written if None).
+    figures : bool
+        Four-panel figures (vertical, horizontal, torsional) of the first ``figure_windows``
+        analysed windows (None: all) and the orbit of the first.
+    summary : bool
+        Per analysed window and channel the HHT summary (IMFs' mean IF and energy share, FFT orders).
+    hhs : bool
+        Also write the ``/hht_monitor/hhs`` images to the results MCAP.
+    results : bool
+        Write the results MCAP.
+    max_windows : int, optional
+        Stop after that many analysed windows (the rest of the file is not read).
+    write_json : bool
+        Write ``out_dir/analysis.json`` (the returned report).
+    revolutions, torsional_hz, detector_config
+        The pipeline's settings (default: the monitor node's).
+
+    The report holds: ``source``, ``truncated`` / ``stop_reason`` / ``complete`` of the file,
+    ``stream`` (gaps, duplicates: :meth:`StreamChecker.report`), ``windows`` (per analysed
+    window: decision, level, window_decision, scores, fired, evidence, features, events, and
+    ``channels`` with the HHT summary), ``discarded`` (window, reason), ``events``
+    (``kind: count``), ``decisions`` (count per class), ``majority``, ``pending_samples``
+    (samples of an unfinished last window), ``results_mcap`` and ``figures``.
+    """
+    t_start = time.perf_counter()
+    run = run_mcap(path, topic=topic, keep_samples=summary or figures, revolutions=revolutions,
+                   torsional_hz=torsional_hz, detector_config=detector_config, max_windows=max_windows)
+    pipe = run.pipeline
+    out = Path(out_dir) if out_dir is not None else None
+    info = run.info
+    src = Path(info.path)
+    stream = pipe.checker.report()
+    windows = [_window_record(r, ns) for r, ns in zip(run.results, run.log_times)]
+    counts: dict = {}
+    for r in run.results:
+        counts[r.decision] = counts.get(r.decision, 0) + 1
+    majority = max(counts, key=lambda k: counts[k]) if counts else None
+    discarded = [{"window": e.window, "first_index": e.first_index, "samples": e.count,
+                  "reason": e.detail.rsplit(": ", 1)[-1]}
+                 for e in pipe.events if e.kind == "window_discarded"]
+    report = {
+        "source": src.name, "path": str(src), "topic": topic,
+        "complete": info.complete, "truncated": info.truncated, "stop_reason": info.stop_reason,
+        "messages": run.messages, "stream": stream,
+        "recording_s": (stream["samples"] / stream["fs"]) if stream.get("fs") else 0.0,
+        "pipeline": {"revolutions": pipe.revolutions, "torsional_hz": pipe.torsional_hz,
+                     "channels": dict(pipe.channels)},
+        "n_windows": len(run.results), "n_discarded": pipe.n_discarded,
+        "pending_samples": pipe.pending_samples,
+        "decisions": counts, "majority": majority,
+        "windows": windows, "discarded": discarded, "events": dict(pipe.event_counts),
+        "results_mcap": None, "results_topics": {}, "figures": [],
+        "stopped_after": max_windows if max_windows is not None and len(run.results) >= max_windows else None,
+    }
+    if info.truncated:
+        report["note"] = (f"recording cut ({info.stop_reason}): analysed up to the last complete MCAP chunk; "
+                          f"{pipe.pending_samples} samples of an unfinished window not analysed")
+    if summary or figures:
+        from .analysis import window_summary
+        from .hht import hht
+        opts = dict(hht_options or {})
+        n_fig = len(run.results) if figure_windows is None else max(0, int(figure_windows))
+        for k, (r, arrays) in enumerate(zip(run.results, run.samples)):
+            if arrays is None:
+                continue
+            want_fig = figures and out is not None and k < n_fig
+            chans = {}
+            for c in _SUMMARY_CHANNELS:
+                if not (summary or want_fig):
+                    break
+                h = hht(arrays[c], r.fs, **opts)
+                if summary:
+                    s = window_summary(arrays[c], r.fs, r.f_rot, result=h)
+                    s.pop("decision", None)
+                    chans[c] = s
+                if want_fig:
+                    from .figures import four_panel_figure
+                    label, unit = _UNITS[c]
+                    fp = out / f"{src.stem}_w{r.index}_{c}.png"
+                    four_panel_figure(arrays[c], r.fs, r.f_rot, fp, unit=unit, result=h,
+                                      shaft_angle_deg=_unwrapped(arrays["shaft_angle_deg"]),
+                                      title=f"{src.name}: {label} response, window {r.index} "
+                                            f"(decision {r.decision})")
+                    report["figures"].append(str(fp))
+            if want_fig and k == 0:
+                from .figures import orbit_figure
+                fp = out / f"{src.stem}_w{r.index}_orbit.png"
+                orbit_figure(arrays["lateral_y_m"], arrays["lateral_z_m"], fp,
+                             title=f"{src.name}: orbit, window {r.index}")
+                report["figures"].append(str(fp))
+            if summary:
+                windows[k]["channels"] = chans
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        if results:
+            rp = results_path(src, out)
+            report["results_topics"] = write_results_mcap(rp, run.results, run.log_times, hhs=hhs)
+            report["results_mcap"] = str(rp)
+    report["timing"] = {"decode_s": run.decode_s, "pipeline_s": run.pipeline_s,
+                        "total_s": time.perf_counter() - t_start,
+                        "x_realtime_pipeline": (report["recording_s"] / (run.decode_s + run.pipeline_s))
+                        if run.decode_s + run.pipeline_s > 0 else None}
+    report = _clean(report)
+    if out is not None and write_json:
+        (out / "analysis.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+    return report
+
+
+def format_report(rep: dict) -> str:
+    """Text form of :func:`analyze_mcap`'s report (one line per window)."""
+    lines = []
+    st = rep["stream"]
+    state = "complete" if rep["complete"] else f"TRUNCATED ({rep['stop_reason']})"
+    lines.append(f"{rep['source']}: {rep['messages']} chunks, {st['samples']} samples "
+                 f"({rep['recording_s']:.3f} s at {st['fs'] or 0:g} Hz), {state}")
+    if not st["ok"]:
+        lines.append(f"  stream: {st['gaps']} gap(s), {st['missing_samples']} samples missing, "
+                     f"{st['duplicate_samples']} duplicated, {st['out_of_order_samples']} out of order")
+    for w in rep["windows"]:
+        orders = ""
+        ch = w.get("channels", {})
+        if "lateral_y_m" in ch:
+            orders = "  vertical [" + " ".join(p["label"] for p in ch["lateral_y_m"]["fft_orders"]) + "]"
+        if "torsional_rad" in ch:
+            orders += " torsional [" + " ".join(p["label"] for p in ch["torsional_rad"]["fft_orders"]) + "]"
+        lines.append(f"window {w['index']:>3} [{w['first_index']}..{w['last_index']}] t0 {w['t0']:.3f} s: "
+                     f"{w['decision']:<9} {w['level']:<5} (window {w['window_decision']}; crack "
+                     f"{w['scores'].get('crack', 0):.2f}, rub {w['scores'].get('rub', 0):.2f})"
+                     f"{'  fired ' + ','.join(w['fired']) if w['fired'] else ''}{orders}")
+    for d in rep["discarded"]:
+        lines.append(f"window {d['window']:>3} discarded: {d['reason']}")
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(rep["decisions"].items()))
+    lines.append(f"{rep['n_windows']} window(s) analysed ({counts or 'none'}), {rep['n_discarded']} discarded; "
+                 f"majority {rep['majority']}")
+    if rep.get("pending_samples"):
+        lines.append(f"{rep['pending_samples']} samples at the end do not complete a window (not analysed)")
+    if rep.get("note"):
+        lines.append("note: " + rep["note"])
+    if rep.get("results_mcap"):
+        lines.append(f"wrote {rep['results_mcap']} ({', '.join(f'{t} {n}' for t, n in rep['results_topics'].items())})")
+    if rep.get("figures"):
+        lines.append(f"wrote {len(rep['figures'])} figure(s)")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- loader for analysis.py
+
+def load_mcap(path) -> tuple[dict, float, float]:
+    """``(arrays, fs, f_rot)`` of a recording's ``/rotor/vibration`` in the analysis' channel names
+    (``shaft_angle_deg``, ``lateral_y_m``, ``lateral_z_m``, ``torsional_rad``, ``time_s``,
+    ``sample_index``), on the sample grid first..last index; missing samples are NaN."""
+    from msgs_util.mcap_io import load_stream
+    st = load_stream(path)
+    d = st["data"]
+    idx = d["sample_index"]
+    if idx.size < 2:
+        raise ValueError(f"{path}: {idx.size} vibration sample(s): allowed a recording with at least 2")
+    n = int(idx[-1] - idx[0] + 1)
+    pos = idx - idx[0]
+    arrays = {"sample_index": np.arange(idx[0], idx[-1] + 1, dtype=np.int64)}
+    fs = float(st["fs"])
+    arrays["time_s"] = float(d["time"][0]) + np.arange(n) / fs
+    for role, name in _ANALYSIS_NAMES.items():
+        wire = DEFAULT_CHANNELS[role]
+        if wire not in d:
+            raise ValueError(f"{path}: /rotor/vibration has no channel {wire!r}")
+        a = np.full(n, np.nan)
+        a[pos] = d[wire]
+        arrays[name] = a
+    ang = _unwrapped(np.asarray(d[DEFAULT_CHANNELS["angle"]], dtype=float))
+    ok = np.isfinite(ang)
+    f_rot = float((ang[ok][-1] - ang[ok][0]) / ((idx[ok][-1] - idx[ok][0]) / fs) / 360.0) if ok.sum() > 1 else 0.0
+    return arrays, fs, f_rot
+
+
+# --------------------------------------------------------------------------- benchmark
+
+def _machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores, {platform.machine()}, {cpu}, Python {platform.python_version()}"
+
+
+def _default_bench_recording(tmpdir: Path) -> Path:
+    """The crack_rub reference bag (bags/ of the source tree or the working directory), else the same
+    recording simulated now (as scripts/make_bags.py writes it, without its zstd compression)."""
+    for base in (Path(__file__).resolve().parent.parent, Path.cwd()):
+        ref = base / "bags" / "paper_crack_rub.mcap"
+        if ref.is_file():
+            return ref
+    from msgs_util.packing import vibration_chunk
+    from rotor_sim_node.model.config import preset
+    from rotor_sim_node.model.simulate import Stream
+    cfg = preset("paper", "crack_rub").replace(**{"integration.model": "reduced"})
+    s = Stream(cfg, model="reduced")
+    p = tmpdir / "simulated_crack_rub.mcap"
+    with McapRecorder(p, flush_every_s=None) as rec:
+        for _ in range(12 * 16):
+            c = s.next(90)
+            ch = vibration_chunk(s.sample_rate_hz, int(c["sample_index"][0]), float(c["time_s"][0]),
+                                 shaft_angle=c["shaft_angle_deg"], lateral_y=c["lateral_y_m"],
+                                 lateral_z=c["lateral_z_m"], torsional=c["torsional_rad"])
+            rec.add_raw(VIBRATION_TOPIC, MSG_TYPE, chunk_to_cdr(ch), int(round((ch.t0 + ch.n / ch.fs) * 1e9)))
+    return p
+
+
+def _tiled_recording(src: Path, dst: Path, seconds: float) -> Path:
+    """``src``'s chunk topics repeated back to back (indices, times and the shaft angle carried on)
+    until ``seconds`` of data, uncompressed as ``rotor-hht record`` writes: a long live-like recording."""
+    from msgs_util.packing import GROUND_TRUTH_TOPIC
+    msgs = [(r.topic, r.log_time_ns, chunk_from_cdr(r.data)) for r in read_raw(src, [VIBRATION_TOPIC,
+                                                                                      GROUND_TRUTH_TOPIC])]
+    vib = [c for t, _, c in msgs if t == VIBRATION_TOPIC]
+    if not vib:
+        raise McapError(f"{src}: no {VIBRATION_TOPIC} messages to benchmark")
+    n = vib[-1].end_index - vib[0].first_index
+    fs = vib[0].fs
+    ang = np.concatenate([c.column("shaft_angle") for c in vib])
+    step = float(np.median(np.diff(ang))) if ang.size > 1 else 1.0
+    reps = max(1, int(math.ceil(seconds * fs / n)))
+    dt_ns = int(round(n / fs * 1e9))
+    with McapRecorder(dst, flush_every_s=None) as rec:
+        for k in range(reps):
+            for topic, log_ns, c in msgs:
+                data = c.data
+                if topic == VIBRATION_TOPIC:
+                    data = data.copy()
+                    data[:, c.channels.index("shaft_angle")] += k * n * step
+                cc = Chunk(c.channels, c.units, c.fs, c.first_index + k * n, c.t0 + k * n / c.fs, data, c.meta)
+                rec.add_raw(topic, MSG_TYPE, chunk_to_cdr(cc), log_ns + k * dt_ns)
+    return dst
+
+
+def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: float = 60.0) -> dict:
+    """Offline analysis speed of a recording as a multiple of real time (median of ``repeats``).
+
+    ``path`` None: the crack_rub reference bag tiled to ``seconds`` of data (the windows are the
+    bag's, so the work per window is real) and written uncompressed, as a live recording is.
+
+    * ``decode``: read the MCAP and decode every vibration chunk (``chunk_from_cdr``);
+    * ``pipeline``: decode + :class:`MonitorPipeline` (HHT, features, detector) + write the results
+      MCAP: the offline decisions (``rotor-hht analyze --no-figures --no-summary``);
+    * ``analyze``: as above plus the per-channel HHT summary (``rotor-hht analyze --no-figures``).
+    """
+    import statistics
+    import tempfile
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise ValueError(f"repeats = {repeats!r} is invalid: allowed an integer >= 1")
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        if path is not None:
+            rec = Path(path)
+        else:
+            rec = _tiled_recording(_default_bench_recording(tmp), tmp / "bench_crack_rub.mcap", seconds)
+        run_mcap(rec)                                  # warm caches (numba, imports, file)
+        dec, pipe_t, full, per_win = [], [], [], []
+        n_samples = fs = n_win = None
+        for _ in range(repeats):
+            t = time.perf_counter()
+            n = 0
+            for _, item in iter_vibration(rec):
+                if isinstance(item, Chunk):
+                    n += item.n
+                    fs = item.fs
+            dec.append(time.perf_counter() - t)
+            n_samples = n
+            t = time.perf_counter()
+            rep = analyze_mcap(rec, tmp / "out", figures=False, summary=False)
+            pipe_t.append(time.perf_counter() - t)
+            n_win = rep["n_windows"]
+            per_win.append(statistics.median([w["processing_s"] for w in rep["windows"]]) if rep["windows"] else 0.0)
+            if summary:
+                t = time.perf_counter()
+                analyze_mcap(rec, tmp / "out", figures=False, summary=True)
+                full.append(time.perf_counter() - t)
+        data_s = n_samples / fs if fs else 0.0
+        med = statistics.median
+        out = {"recording": str(rec) if path is not None else "bags/paper_crack_rub.mcap tiled to "
+               f"{seconds:g} s (uncompressed, as recorded live)", "data_s": data_s, "samples": n_samples, "windows": n_win,
+               "repeats": repeats,
+               "decode_s": med(dec), "decode_x_realtime": data_s / med(dec),
+               "pipeline_s": med(pipe_t), "pipeline_x_realtime": data_s / med(pipe_t),
+               "window_processing_ms": 1e3 * med(per_win),
+               "target_x_realtime": 20.0, "machine": _machine(),
+               "load_average": [round(v, 2) for v in os.getloadavg()]}
+        if summary:
+            out["analyze_s"] = med(full)
+            out["analyze_x_realtime"] = data_s / med(full)
+        out["ok"] = out["pipeline_x_realtime"] >= out["target_x_realtime"]
+        return out
+
+
+# --------------------------------------------------------------------------- CLI (rotor-hht analyze FILE.mcap)
+
+def cmd_analyze_mcap(args, torsional_hz) -> int:
+    """``rotor-hht analyze FILE.mcap --out DIR [--json]``: 0 complete, 1 truncated (still analysed), 2 error."""
+    import sys
+    fw = None if args.figure_windows is not None and args.figure_windows < 0 else args.figure_windows
+    try:
+        rep = analyze_mcap(args.file, args.out, figures=not args.no_figures, figure_windows=fw,
+                           summary=not args.no_summary, hhs=not args.no_hhs, revolutions=args.revolutions,
+                           torsional_hz=torsional_hz)
+    except (McapError, ValueError, OSError) as exc:
+        print(f"rotor-hht: error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(rep, indent=1))
+    else:
+        print(format_report(rep))
+        print(f"wrote {Path(args.out) / 'analysis.json'}")
+    if rep["truncated"]:
+        print(f"rotor-hht analyze: {rep['source']} is truncated ({rep['stop_reason']}); analysed its complete "
+              "part", file=sys.stderr)
+        return 1
+    return 0
