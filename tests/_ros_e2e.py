@@ -92,10 +92,12 @@ def main():
     h.wait_until(lambda: lis.last_values(STREAM).get("samples_received") == str(expected) or mon.poll() is not None,
                  20, spin)
     t_all = time.monotonic()
-    h.wait_until(lambda: any(level(st) == 3 for st in lis.statuses(FAULT)[-3:]) or mon.poll() is not None,
-                 a.stale_timeout + 10, spin)
-    t_stale = time.monotonic()
-    stale = [st for st in lis.statuses(FAULT) if level(st) == 3]
+    t_last = vib.chunks[-1][0] if vib.chunks else t_all
+
+    def stale_after_end():
+        return [(t, st) for t, st in lis.diag.statuses if st.name == FAULT and level(st) == 3 and t > t_last]
+    h.wait_until(lambda: stale_after_end() or mon.poll() is not None, a.stale_timeout + 10, spin)
+    stale = stale_after_end()
     mon_alive = mon.poll() is None
     mon_rc = h.stop(mon)
     sim_rc = h.stop(sim)
@@ -112,8 +114,9 @@ def main():
         images=lis.images[:2], n_images=len(lis.images),
         fault_levels=fault_levels, stream_levels=stream_levels,
         stream_values=lis.last_values(STREAM), fault_values=lis.last_values(FAULT),
-        stale_message=stale[0].message if stale else None,
-        stale_after_s=(t_stale - t_all) if stale else None, all_after_s=t_all - t_sim_end,
+        stale_message=stale[0][1].message if stale else None,
+        stale_values=lis.diag.values(stale[0][1]) if stale else {},
+        stale_after_s=(stale[0][0] - t_last) if stale else None, all_after_s=t_all - t_sim_end,
         hardware_ids=sorted({st.hardware_id for _, st in lis.diag.statuses if st.name in (FAULT, STREAM)}),
         wall_s=time.monotonic() - (t_first or time.monotonic()))
     node.destroy_node()

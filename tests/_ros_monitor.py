@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import signal
 import sys
 import time
@@ -48,6 +47,11 @@ def chunk_bytes(i: int, fs: float, t0: float, nan: bool = False) -> bytes:
     if nan:
         y[10:13] = np.nan
     return chunk_to_cdr(vibration_chunk(fs, i * N, t0, shaft_angle=k, lateral_y=y, lateral_z=z, torsional=tors))
+
+
+def _plain(values: dict) -> dict:
+    return {k: list(v) if not isinstance(v, (str, bytes, int, float, bool)) and v is not None else v
+            for k, v in values.items()}
 
 
 def plan():
@@ -109,8 +113,8 @@ def main():
             for d in pc.describe(["revolutions", "torsional_hz", "stale_timeout_s", "record",
                                   "detector.rub_tn_share.threshold", "detector.enter"])}
     res["desc"] = desc
-    res["values"] = pc.get(["hardware_id", "revolutions", "torsional_hz", "stale_timeout_s",
-                            "detector.rub_tn_share.threshold", "detector.features.tn_search_hz", "publish_image"])
+    res["values"] = _plain(pc.get(["hardware_id", "revolutions", "torsional_hz", "stale_timeout_s",
+                            "detector.rub_tn_share.threshold", "detector.features.tn_search_hz", "publish_image"]))
     res["set_threshold"] = pc.set("detector.crack_3x_whirl.threshold", 0.031)
     res["set_threshold_int"] = pc.set("detector.crack_3x_whirl.width", 2)
     res["set_bad_hysteresis"] = pc.set("detector.enter", 0.3)
@@ -161,7 +165,6 @@ def main():
     h.result(**res)
     node.destroy_node()
     rclpy.try_shutdown()
-    json.dumps(res)
 
 
 if __name__ == "__main__":
