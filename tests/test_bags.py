@@ -1,0 +1,149 @@
+"""The reference recordings in bags/: the expected decision per paper case, readable with rosbags,
+the live node's topics / types / QoS, small, and reproduced by scripts/make_bags.py."""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hht_monitor_node.offline import analyze_mcap
+from msgs_util.mcap_io import bag_info, qos_profile_yaml, read_raw
+from msgs_util.packing import GROUND_TRUTH_TOPIC, MSG_TYPE, VIBRATION_TOPIC, chunk_from_cdr
+
+ROOT = Path(__file__).resolve().parent.parent
+BAGS = ROOT / "bags"
+CASES = ("healthy", "crack", "rub", "crack_rub")
+MANIFEST = json.loads((BAGS / "manifest.json").read_text())
+
+
+def _make_bags():
+    spec = importlib.util.spec_from_file_location("make_bags", ROOT / "scripts" / "make_bags.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _bag(case: str) -> Path:
+    return BAGS / f"paper_{case}.mcap"
+
+
+def test_the_four_bags_are_there_and_small():
+    assert sorted(b["case"] for b in MANIFEST["bags"]) == sorted(CASES)
+    total = 0
+    for b in MANIFEST["bags"]:
+        p = BAGS / b["file"]
+        data = p.read_bytes()
+        total += len(data)
+        assert len(data) == b["bytes"] and hashlib.sha256(data).hexdigest() == b["sha256"], p
+        assert b["duration_s"] >= 3.0 and b["windows"] >= 10
+    assert total == MANIFEST["total_bytes"] <= 5 * 1024 * 1024
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bag_info_complete_and_gap_free(case):
+    info = bag_info(_bag(case))
+    assert info["complete"] and info["has_summary"] and not info["truncated"] and info["profile"] == "ros2"
+    assert {t: v["type"] for t, v in info["topics"].items()} == {VIBRATION_TOPIC: MSG_TYPE, GROUND_TRUTH_TOPIC: MSG_TYPE}
+    for topic in (VIBRATION_TOPIC, GROUND_TRUTH_TOPIC):
+        s = info["streams"][topic]
+        assert s["ok"] and s["samples"] == 17280 and s["first_index"] == 0 and s["fs"] == pytest.approx(5270.4)
+    assert info["streams"][VIBRATION_TOPIC]["channels"] == ["shaft_angle[deg]", "lateral_y[m]", "lateral_z[m]",
+                                                            "torsional[rad]"]
+    assert info["ros_distro"] == "jazzy"
+
+
+@pytest.fixture(scope="module")
+def analyses():
+    return {case: analyze_mcap(_bag(case), None, figures=False, summary=False) for case in CASES}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_offline_analysis_gives_the_case_in_most_windows(case, analyses):
+    rep = analyses[case]
+    decisions = [w["decision"] for w in rep["windows"]]
+    print(f"{case}: per-window decisions {decisions}; window alone "
+          f"{[w['window_decision'] for w in rep['windows']]}")
+    assert rep["n_windows"] == 12 and rep["n_discarded"] == 0 and rep["events"] == {}
+    hits = decisions.count(case)
+    assert hits > len(decisions) / 2, f"{case}: expected {case} in most windows, got {decisions}"
+
+
+def test_bags_readable_with_rosbags():
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    for case in CASES:
+        p = _bag(case)
+        ours = {(m.topic, m.log_time_ns): chunk_from_cdr(m.data) for m in read_raw(p)}
+        with AnyReader([p], default_typestore=ts) as r:
+            assert {c.topic: (c.msgtype, c.msgcount) for c in r.connections} == \
+                {VIBRATION_TOPIC: (MSG_TYPE, 192), GROUND_TRUTH_TOPIC: (MSG_TYPE, 192)}
+            for c in r.connections:
+                (q,) = c.ext.offered_qos_profiles
+                assert (q.reliability.name, q.durability.name, q.history.name, q.depth) == \
+                    ("RELIABLE", "VOLATILE", "KEEP_LAST", 1000)
+            n = 0
+            for con, t, raw in r.messages():
+                msg = r.deserialize(raw, con.msgtype)
+                mine = ours[(con.topic, t)]
+                assert msg.layout.dim[0].label.startswith(f"sample;v=1;fs=")
+                wire = np.asarray(msg.data).reshape(mine.n, -1)
+                assert np.array_equal(wire, mine.wire_array())
+                n += 1
+            assert n == 384
+        with Reader(p) as r:                       # the rosbag2 reader on the bare file
+            assert r.message_count == 384 and r.duration > 0
+
+
+def test_topics_and_qos_are_the_live_nodes():
+    """The bags' offered QoS is rotor_sim_node's CHUNK_QOS (read from the node's source, no rclpy here)."""
+    src = (ROOT / "rotor_sim_node" / "node.py").read_text()
+    m = re.search(r"CHUNK_QOS = QoSProfile\((.*?)\)\n", src, re.S)
+    assert m, "CHUNK_QOS not found in rotor_sim_node/node.py"
+    text = m.group(1)
+    depth = int(re.search(r"depth=(\d+)", text).group(1))
+    rel = re.search(r"ReliabilityPolicy\.(\w+)", text).group(1).lower()
+    dur = re.search(r"DurabilityPolicy\.(\w+)", text).group(1).lower()
+    hist = re.search(r"HistoryPolicy\.(\w+)", text).group(1).lower()
+    want = qos_profile_yaml(rel, dur, hist, depth)
+    from msgs_util.mcap_io import ScanInfo
+    for case in CASES:
+        info = ScanInfo(str(_bag(case)))
+        for _ in read_raw(_bag(case), info=info):
+            pass
+        assert set(info.channels) == {VIBRATION_TOPIC, GROUND_TRUTH_TOPIC}
+        for ch in info.channels.values():
+            assert ch["metadata"]["offered_qos_profiles"] == want
+            assert ch["encoding"] == "cdr"
+
+
+def test_ground_truth_matches_the_case():
+    for case in CASES:
+        truth = [chunk_from_cdr(m.data) for m in read_raw(_bag(case), GROUND_TRUTH_TOPIC)]
+        contact = np.concatenate([c.column("contact") for c in truth])
+        crack = np.concatenate([c.column("crack_open_fraction") for c in truth])
+        assert (contact.any()) == (case in ("rub", "crack_rub")), case
+        assert (np.ptp(crack) > 0.1) == (case in ("crack", "crack_rub")), case
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_regenerating_reproduces_the_bag(tmp_path, case):
+    mb = _make_bags()
+    new = tmp_path / f"paper_{case}.mcap"
+    summary = mb.make_bag(case, new)
+    old = _bag(case)
+
+    def msgs(p):
+        return [(m.topic, m.log_time_ns, m.publish_time_ns, m.sequence, m.data) for m in read_raw(p)]
+
+    assert msgs(new) == msgs(old)                       # the same samples, bit for bit, the same times
+    if mb.library_versions() == MANIFEST["versions"]:   # the same libraries: the same file
+        assert new.read_bytes() == old.read_bytes()
+        assert summary["sha256"] == next(b["sha256"] for b in MANIFEST["bags"] if b["case"] == case)
