@@ -47,7 +47,8 @@ def register(subparsers) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--revolutions", type=int, default=4, metavar="N", help="revolutions per window (default 4)")
     p.add_argument("--torsional-hz", type=float, default=None, metavar="HZ",
-                   help="torsional natural frequency for the detector (default: the paper rotor's 95.35 Hz)")
+                   help="torsional natural frequency for the detector (default: .npz the paper rotor's 95.35 Hz; "
+                        ".mcap the monitor node's default, estimated per window)")
     p.add_argument("--estimate-tn", action="store_true",
                    help="estimate the torsional natural frequency from each window instead")
     g = p.add_argument_group("MCAP recordings (hht_monitor_node.offline: the live monitor's pipeline)")
@@ -167,7 +168,7 @@ def _cmd_analyze(args) -> int:
     tn = None if args.estimate_tn else (PAPER_TORSIONAL_HZ if args.torsional_hz is None else args.torsional_hz)
     if Path(args.file).suffix.lower() == ".mcap" or Path(args.file).is_dir():
         from .offline import cmd_analyze_mcap
-        return cmd_analyze_mcap(args, tn)
+        return cmd_analyze_mcap(args)          # the monitor node's defaults (torsional_hz estimated)
     try:
         arrays, fs, f_rot = load_recording(args.file)
         report = analyze_arrays(arrays, fs, f_rot, args.out, revolutions=args.revolutions,

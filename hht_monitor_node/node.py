@@ -149,6 +149,7 @@ def param_specs() -> list[ParamSpec]:
 
 _SPECS = {s.name: s for s in param_specs()}
 _DOUBLES = frozenset(n for n, s in _SPECS.items() if isinstance(s.default, float))
+_DOUBLE_ARRAYS = frozenset(n for n, s in _SPECS.items() if isinstance(s.default, list))
 _DETECTOR = tuple(n for n in _SPECS if n.startswith("detector."))
 
 
@@ -231,6 +232,7 @@ class HhtMonitorNode(Node):
         self.recorder = None
         self.record_path = str(p["record"])
         self.record_hhs = bool(p["record_hhs"])
+        self.record_input = bool(p["record_input"]) and bool(self.record_path)
         if self.record_path:
             from msgs_util.mcap_io import McapRecorder, qos_profile_yaml
 
@@ -239,7 +241,7 @@ class HhtMonitorNode(Node):
                    (M.FAULT_TOPIC, M.STRING_TYPE, qos_profile_yaml(durability="transient_local", depth=100))]
             if self.record_hhs:
                 reg.append((M.HHS_TOPIC, M.IMAGE_TYPE, qos_profile_yaml(depth=10)))
-            if p["record_input"]:
+            if self.record_input:
                 reg += [(t, MSG_TYPE, qos_profile_yaml(depth=1000)) for t in (VIBRATION_TOPIC, GROUND_TRUTH_TOPIC)]
             for topic, type_name, q in reg:
                 self.recorder.register_topic(topic, type_name, qos_profiles=q)
@@ -250,12 +252,11 @@ class HhtMonitorNode(Node):
         self.pub_hhs = self.create_publisher(Image, M.HHS_TOPIC, DEFAULT_QOS)
         self.sub = self.create_subscription(Float64MultiArray, VIBRATION_TOPIC, self._on_chunk, qos, raw=True)
         self.sub_truth = None
-        if self.recorder is not None and p["record_input"]:
+        if self.record_input:
             self.sub_truth = self.create_subscription(Float64MultiArray, GROUND_TRUTH_TOPIC, self._on_truth, qos,
                                                       raw=True)
 
         self.n_malformed = 0
-        self.n_windows_published = 0
         self.latencies = deque(maxlen=1000)        # s, chunk source timestamp -> diagnostics
         self.busy_s = 0.0                          # wall time spent in the chunk callback
         self._recent: deque = deque(maxlen=256)    # (monotonic, event dict)
@@ -278,18 +279,15 @@ class HhtMonitorNode(Node):
     # ------------------------------------------------------------------ parameters
 
     def _coerce_overrides(self) -> None:
-        """``-p stale_timeout_s:=3`` (an integer) for a double parameter is taken as 3.0."""
+        """``-p stale_timeout_s:=3`` (an integer) for a double parameter is taken as 3.0 (likewise
+        ``[20, 500]`` for a double array)."""
         overrides = getattr(self, "_parameter_overrides", None)
-        if not isinstance(overrides, dict):
-            return
-        for name in _DOUBLES:
-            q = overrides.get(name)
-            if q is not None and q.type_ == Parameter.Type.INTEGER:
-                overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(q.value))
+        if isinstance(overrides, dict):
+            for name in list(overrides):
+                overrides[name] = _coerce(overrides[name])
 
     def _coerce_params(self, params):
-        return [Parameter(q.name, Parameter.Type.DOUBLE, float(q.value))
-                if q.name in _DOUBLES and q.type_ == Parameter.Type.INTEGER else q for q in params]
+        return [_coerce(q) for q in params]
 
     def _validate_params(self, params):
         changes = {q.name: q.value for q in params}
@@ -336,7 +334,7 @@ class HhtMonitorNode(Node):
         if self._stale:
             self._stale = False
             self.get_logger().info(f"data on {VIBRATION_TOPIC} again")
-        if self.recorder is not None and self.sub_truth is not None:
+        if self.recorder is not None and self.record_input:
             self.recorder.add_raw(VIBRATION_TOPIC, MSG_TYPE, data, time.time_ns(), src_ns)
         try:
             chunk = chunk_from_cdr(data)
@@ -407,7 +405,6 @@ class HhtMonitorNode(Node):
                 self.pub_hhs.publish(img)
             if self.recorder is not None and self.record_hhs:
                 self.recorder.add_raw(M.HHS_TOPIC, M.IMAGE_TYPE, serialize_message(img), now_ns)
-        self.n_windows_published += 1
         self._last_pub = time.monotonic()
 
     def _send(self, pub, cls, topic: str, type_name: str, fields_: dict, now_ns: int) -> None:
@@ -470,6 +467,14 @@ class HhtMonitorNode(Node):
                   f"{c['samples_received']} samples, {c['events_total']} events, {self.n_malformed} malformed "
                   f"messages; median latency {c['latency_median_ms']} ms")
         return super().destroy_node()
+
+
+def _coerce(q: Parameter) -> Parameter:
+    if q.name in _DOUBLES and q.type_ == Parameter.Type.INTEGER:
+        return Parameter(q.name, Parameter.Type.DOUBLE, float(q.value))
+    if q.name in _DOUBLE_ARRAYS and q.type_ == Parameter.Type.INTEGER_ARRAY:
+        return Parameter(q.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in q.value])
+    return q
 
 
 def _source_ns(info) -> int | None:

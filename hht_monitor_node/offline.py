@@ -3,22 +3,24 @@
     rep = analyze_mcap("bags/paper_crack.mcap", "out/crack")      # dict, JSON-ready
     run = run_mcap("bags/paper_crack.mcap")                       # OfflineRun: results, log times, pipeline
 
-The ``/rotor/vibration`` messages are decoded (:func:`msgs_util.packing.chunk_from_cdr`)
-and fed, one by one and in recorded (file) order, into a
-:class:`~hht_monitor_node.pipeline.MonitorPipeline` with the monitor node's defaults
-(four revolutions a window, the paper rotor's torsional natural frequency): what the
-live ``hht_monitor_node`` does with each message it receives, so the decisions are
-the live ones. A message that is not a valid chunk is fed as the decoded message, and
-the pipeline reports it (``malformed``) as the node would.
+What ``hht_monitor_node`` does with each message it receives, done to each recorded
+``/rotor/vibration`` message in file order: decode it (:func:`msgs_util.packing.chunk_from_cdr`;
+a message that is not a valid chunk is reported ``malformed`` and skipped) and feed it to a
+:class:`~hht_monitor_node.pipeline.MonitorPipeline` built with the node's default
+parameters (:data:`NODE_DEFAULTS`: four revolutions a window, the torsional natural
+frequency estimated per window). So the decisions are those the live node takes on the
+same messages (``tests/test_replay_identity.py`` checks it against the node itself).
 
 :func:`analyze_mcap` adds, per analysed window, the per-channel HHT summary of
 :func:`hht_monitor_node.analysis.window_summary` (mean IF and energy share of each IMF,
-FFT orders), the four-panel figures, and a results MCAP ``<name>.results.mcap`` with the
-topics and types the live monitor publishes: ``/diagnostics``
-(``diagnostic_msgs/msg/DiagnosticArray``, status ``hht_monitor: rotor fault``),
-``/hht_monitor/fault`` (``std_msgs/msg/String``, the window's JSON) and
-``/hht_monitor/hhs`` (``sensor_msgs/msg/Image``, the Hilbert-Huang spectrum). Each
-result is logged at the ``log_time`` of the vibration message that completed its window.
+FFT orders), the four-panel figures, and a results MCAP ``<name>.results.mcap`` holding
+what the node publishes, built by the node's own :mod:`hht_monitor_node.messages`:
+``/hht_monitor/fault`` (``std_msgs/msg/String``, the window's JSON with scores, evidence
+and features), ``/diagnostics`` (``diagnostic_msgs/msg/DiagnosticArray``: statuses
+``hht_monitor: rotor fault`` and ``hht_monitor: input stream``) and ``/hht_monitor/hhs``
+(``sensor_msgs/msg/Image``, rgb8 HHS). Each is logged at the ``log_time`` of the vibration
+message that caused it. Not reproduced offline: the node's wall-clock outputs (the periodic
+diagnostics every ``diagnostics_period_s``, STALE, latency).
 
 A recording cut by a crash (``kill -9``) is read up to its last complete MCAP chunk
 (:func:`msgs_util.mcap_io.read_raw`); the report says so (``truncated``,
@@ -30,6 +32,7 @@ import json
 import math
 import os
 import platform
+import struct
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,23 +40,20 @@ from pathlib import Path
 import numpy as np
 
 from msgs_util.mcap_io import McapError, McapRecorder, ScanInfo, qos_profile_yaml, read_raw
-from msgs_util.packing import (MSG_TYPE, VIBRATION_TOPIC, Chunk, chunk_from_cdr, chunk_to_cdr,
-                               decode_float64_multiarray_cdr)
+from msgs_util.packing import MSG_TYPE, VIBRATION_TOPIC, Chunk, chunk_from_cdr, chunk_to_cdr
 
-from .features import PAPER_TORSIONAL_HZ
+from .messages import (DIAGNOSTIC_ARRAY_TYPE, DIAGNOSTICS_TOPIC, FAULT_TOPIC, HHS_TOPIC, IMAGE_TYPE, STATUS_NAME,
+                       STRING_TYPE)
 from .pipeline import DEFAULT_CHANNELS, MonitorPipeline, WindowResult
 
-__all__ = ["DIAGNOSTICS_TOPIC", "FAULT_TOPIC", "HHS_TOPIC", "STATUS_NAME", "RESULT_TYPES", "OfflineRun",
-           "iter_vibration", "run_mcap", "analyze_mcap", "write_results_mcap", "result_messages",
-           "load_mcap", "bench_offline", "results_path"]
+__all__ = ["DIAGNOSTICS_TOPIC", "FAULT_TOPIC", "HHS_TOPIC", "STATUS_NAME", "RESULT_TYPES", "NODE_DEFAULTS",
+           "OfflineRun", "Output", "iter_vibration", "run_mcap", "analyze_mcap", "format_report",
+           "write_results_mcap", "output_messages", "encode_result", "result_messages", "load_mcap", "bench_offline",
+           "results_path", "cmd_analyze_mcap"]
 
-DIAGNOSTICS_TOPIC = "/diagnostics"
-FAULT_TOPIC = "/hht_monitor/fault"
-HHS_TOPIC = "/hht_monitor/hhs"
-STATUS_NAME = "hht_monitor: rotor fault"
-HARDWARE_ID = "hht_monitor_node"
-RESULT_TYPES = {DIAGNOSTICS_TOPIC: "diagnostic_msgs/msg/DiagnosticArray", FAULT_TOPIC: "std_msgs/msg/String",
-                HHS_TOPIC: "sensor_msgs/msg/Image"}
+_U32 = struct.Struct("<I")
+_I32 = struct.Struct("<i")
+RESULT_TYPES = {DIAGNOSTICS_TOPIC: DIAGNOSTIC_ARRAY_TYPE, FAULT_TOPIC: STRING_TYPE, HHS_TOPIC: IMAGE_TYPE}
 #: wire channel -> the analysis' (simulator) channel name
 _ANALYSIS_NAMES = {"angle": "shaft_angle_deg", "lateral_y": "lateral_y_m", "lateral_z": "lateral_z_m",
                    "torsional": "torsional_rad"}
@@ -87,19 +87,17 @@ def _clean(obj):
 # --------------------------------------------------------------------------- reading + pipeline
 
 def iter_vibration(path, topic: str = VIBRATION_TOPIC, info: ScanInfo | None = None):
-    """Yield ``(log_time_ns, item)`` for every message on ``topic`` in file order; ``item`` is a
-    :class:`Chunk`, or the decoded message (or None) when it is not a valid chunk."""
+    """Yield ``(log_time_ns, chunk, raw)`` for every message on ``topic`` in file order; ``chunk``
+    is the :class:`Chunk` (``chunk_from_cdr``), or the exception when the message is not a valid
+    chunk (the live node reports such a message and skips it)."""
     for raw in read_raw(path, topic, info):
         if raw.type_name != MSG_TYPE:
             raise McapError(f"{path}: topic {topic!r} has type {raw.type_name}, expected {MSG_TYPE}")
         try:
             item = chunk_from_cdr(raw.data)
-        except ValueError:
-            try:
-                item = decode_float64_multiarray_cdr(raw.data)
-            except ValueError:
-                item = None
-        yield raw.log_time_ns, item
+        except Exception as exc:  # noqa: BLE001 - as the node: any undecodable message is reported
+            item = exc
+        yield raw.log_time_ns, item, raw
 
 
 class _SampleBuffer:
@@ -143,17 +141,32 @@ class _SampleBuffer:
 
 
 @dataclass
+class Output:
+    """One publication of the monitor: after a window (``result`` set) or a state update after an
+    input anomaly without a window (``result`` None; ``last`` the previous window)."""
+
+    log_time_ns: int
+    result: WindowResult | None
+    counts: dict
+    recent_events: list
+    last: WindowResult | None = None
+
+
+@dataclass
 class OfflineRun:
     """What :func:`run_mcap` found: the results in order, the ``log_time`` of the message that
-    completed each, the window samples (if kept), the pipeline (events, counts) and the scan."""
+    completed each, what the node would have published (``outputs``), the window samples (if
+    kept), the pipeline (events, counts), the malformed messages and the scan."""
 
     path: str
     results: list = field(default_factory=list)
     log_times: list = field(default_factory=list)
+    outputs: list = field(default_factory=list)
     samples: list = field(default_factory=list)           # per result: dict of arrays, or None
     pipeline: MonitorPipeline | None = None
     info: ScanInfo | None = None
     messages: int = 0
+    malformed: list = field(default_factory=list)         # event dicts, as the node reports them
     first_log_ns: int | None = None
     last_log_ns: int | None = None
     decode_s: float = 0.0
@@ -163,36 +176,85 @@ class OfflineRun:
     def truncated(self) -> bool:
         return bool(self.info and self.info.truncated)
 
+    def counts(self) -> dict:
+        """The node's counters (:func:`hht_monitor_node.messages.pipeline_counts`); no latency offline."""
+        from .messages import pipeline_counts
+        return pipeline_counts(self.pipeline, malformed_messages=len(self.malformed), latency_median_ms="n/a")
+
+
+#: the monitor node's defaults (hht_monitor_node/node.py param_specs)
+NODE_DEFAULTS = {"revolutions": 4, "torsional_hz": None, "hhs_max_order": 20.0, "hhs_n_freq": 100, "hhs_time_bin": 8,
+                 "hardware_id": "rotor", "event_hold_s": 5.0, "image_colormap": "viridis",
+                 "image_dynamic_range_db": 60.0}
+
 
 def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | None = None,
-             keep_samples: bool = False, revolutions: int = 4, torsional_hz: float | None = PAPER_TORSIONAL_HZ,
-             detector_config=None, max_windows: int | None = None, **pipeline_options) -> OfflineRun:
-    """Feed every chunk on ``topic`` of the recording, in file order, into the monitor pipeline.
+             keep_samples: bool = False, revolutions: int = 4, torsional_hz: float | None = None,
+             detector_config=None, max_windows: int | None = None, event_hold_s: float = 5.0,
+             **pipeline_options) -> OfflineRun:
+    """Feed every chunk on ``topic`` of the recording, in file order, into the monitor pipeline, as
+    ``hht_monitor_node`` does with each message it receives.
 
     ``pipeline``: a configured :class:`MonitorPipeline` (default: a new one with the monitor
-    node's defaults, ``revolutions`` 4 and ``torsional_hz`` 95.35 Hz). ``keep_samples``: also
-    return the samples of every analysed window (for the HHT summary and the figures).
-    ``max_windows``: stop reading after that many results (None: read the whole recording).
+    node's defaults: ``revolutions`` 4, ``torsional_hz`` None = estimated per window, the node's
+    parameter 0). A message that is not a valid chunk is reported (``malformed``) and not fed.
+    ``keep_samples``: also return the samples of every analysed window (for the HHT summary and
+    the figures). ``max_windows``: stop reading after that many results. ``event_hold_s``: how long
+    (recording time) an anomaly stays in the input-stream status, like the node's parameter.
     """
     pipe = pipeline if pipeline is not None else MonitorPipeline(
         detector_config, revolutions=revolutions, torsional_hz=torsional_hz, **pipeline_options)
     run = OfflineRun(path=str(path), pipeline=pipe, info=ScanInfo(str(path)))
     buf = _SampleBuffer(keep_samples=int(3 * 360 * pipe.revolutions * 1.5)) if keep_samples else None
+    from .messages import is_quiet_event
+    recent: list = []              # (log_ns, event dict), as the node's _recent (in recording time)
+    seen = int(sum(pipe.event_counts.values()))
+    last = None
+    hold_ns = int(event_hold_s * 1e9)
+
+    def recent_events(now_ns):
+        while recent and recent[0][0] < now_ns - hold_ns:
+            recent.pop(0)
+        return [e for _, e in recent]
+
     t_dec = t_pipe = 0.0
     t = time.perf_counter()
-    for log_ns, item in iter_vibration(path, topic, run.info):
+    for log_ns, item, raw in iter_vibration(path, topic, run.info):
         t1 = time.perf_counter()
         t_dec += t1 - t
         run.messages += 1
         run.first_log_ns = log_ns if run.first_log_ns is None else run.first_log_ns
         run.last_log_ns = log_ns
-        if buf is not None and isinstance(item, Chunk):
+        if not isinstance(item, Chunk):
+            e = {"kind": "malformed", "first_index": None, "count": 0,
+                 "detail": f"not a valid chunk ({len(raw.data)} bytes): {str(item)[:300]}", "window": None}
+            run.malformed.append(e)
+            recent.append((log_ns, e))
+            run.outputs.append(Output(log_ns, None, run.counts(), recent_events(log_ns), last))
+            t = time.perf_counter()
+            t_pipe += t - t1
+            continue
+        if buf is not None:
             buf.add(item)
-        for r in pipe.feed(item):
+        results = pipe.feed(item)
+        total = int(sum(pipe.event_counts.values()))
+        new, seen = total - seen, total
+        loud = False
+        if new > 0:
+            evs = list(pipe.events)[-new:] if new <= len(pipe.events) else list(pipe.events)
+            for e in evs:
+                d = e.as_dict()
+                recent.append((log_ns, d))
+                loud = loud or not is_quiet_event(d)
+        for r in results:
             run.results.append(r)
             run.log_times.append(int(log_ns))
+            run.outputs.append(Output(int(log_ns), r, run.counts(), recent_events(log_ns)))
+            last = r
             if buf is not None:
                 run.samples.append(buf.window(r.first_index, r.last_index, pipe.channels))
+        if loud and not results:
+            run.outputs.append(Output(int(log_ns), None, run.counts(), recent_events(log_ns), last))
         t = time.perf_counter()
         t_pipe += t - t1
         if max_windows is not None and len(run.results) >= max_windows:
@@ -206,74 +268,137 @@ def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | 
 
 # --------------------------------------------------------------------------- results as messages
 
-def _stamp(ns: int) -> dict:
-    sec, nsec = divmod(int(ns), 10**9)
-    return {"sec": sec, "nanosec": nsec}
+def output_messages(out: Output, *, hhs: bool = True, hardware_id: str = "rotor", colormap: str = "viridis",
+                    dynamic_range_db: float = 60.0) -> list[tuple[str, str, dict]]:
+    """``[(topic, type, message fields)]`` the node publishes for one :class:`Output`
+    (:mod:`hht_monitor_node.messages`, as ``HhtMonitorNode._publish_window`` / ``_publish_state``)."""
+    from . import messages as M
+    ns = out.log_time_ns
+    if out.result is not None:
+        r = out.result
+        msgs = [(M.FAULT_TOPIC, M.STRING_TYPE, M.fault_fields(r, counts=out.counts, hardware_id=hardware_id,
+                                                              latency_s=None)),
+                (M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE,
+                 M.diagnostics_fields(r, ns, hardware_id=hardware_id, counts=out.counts,
+                                      recent_events=out.recent_events, latency_s=None))]
+        if hhs:
+            msgs.append((M.HHS_TOPIC, M.IMAGE_TYPE, M.hhs_image_fields(r, ns, colormap=colormap,
+                                                                       dynamic_range_db=dynamic_range_db)))
+        return msgs
+    if out.last is None:
+        d = M.waiting_diagnostics_fields(ns, hardware_id=hardware_id, counts=out.counts,
+                                         recent_events=out.recent_events, message="filling the first window")
+    else:
+        d = M.diagnostic_array([M.window_status(out.last, hardware_id=hardware_id, counts=out.counts),
+                                M.stream_status(out.recent_events, hardware_id=hardware_id, counts=out.counts)], ns)
+    return [(M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, d)]
 
 
-def _fmt(v) -> str:
-    if isinstance(v, float):
-        return repr(round(v, 6)) if math.isfinite(v) else "nan"
-    return str(v)
+def result_messages(r: WindowResult, stamp_ns: int, with_hhs: bool = True, **kw) -> dict:
+    """``{topic: message fields}`` of one window result (no counts, no recent events)."""
+    return {t: f for t, _, f in output_messages(Output(int(stamp_ns), r, {}, list(r.events)), hhs=with_hhs, **kw)}
 
 
-def _fallback_messages(r: WindowResult, stamp_ns: int, with_hhs: bool) -> dict:
-    """Message-field dicts of one result (used until hht_monitor_node.messages exists)."""
-    from .detector import LEVEL_CODES
-    d = _clean(r.as_dict())
-    header = {"stamp": _stamp(stamp_ns), "frame_id": ""}
-    values = {"decision": r.decision, "window_decision": r.window_decision, "level": r.level,
-              "window": r.index, "first_index": r.first_index, "last_index": r.last_index, "t0_s": r.t0,
-              "fs_hz": r.fs, "f_rot_hz": r.f_rot, "score_crack": r.scores.get("crack"),
-              "score_rub": r.scores.get("rub"), "fired": ",".join(d["fired"]),
-              "processing_ms": 1e3 * r.processing_s}
-    values.update({f"feature.{k}": v for k, v in r.features.items()})
-    msg = (f"{r.decision} (window {r.index}: crack {r.scores.get('crack', 0):.2f}, "
-           f"rub {r.scores.get('rub', 0):.2f})")
-    out = {
-        DIAGNOSTICS_TOPIC: {"header": header, "status": [{
-            "level": LEVEL_CODES[r.level], "name": STATUS_NAME, "message": msg, "hardware_id": HARDWARE_ID,
-            "values": [{"key": k, "value": _fmt(v)} for k, v in values.items()]}]},
-        FAULT_TOPIC: {"data": json.dumps(d, separators=(",", ":"))},
-    }
-    if with_hhs:
-        img = np.ascontiguousarray(np.flipud(np.asarray(r.hhs, dtype=np.float32).T))  # rows: frequency, top = high
-        out[HHS_TOPIC] = {"header": {"stamp": _stamp(stamp_ns), "frame_id": "hht_monitor/hhs"},
-                          "height": int(img.shape[0]), "width": int(img.shape[1]), "encoding": "32FC1",
-                          "is_bigendian": 0, "step": int(img.shape[1] * 4), "data": img.tobytes()}
-    return out
+class _Cdr:
+    """Little-endian CDR (XCDR1, as rmw_fastrtps and mcap_ros2 write it) of the three result types;
+    byte-identical to mcap_ros2's generic encoder (tests/test_offline.py checks), ~20x faster."""
+
+    def __init__(self):
+        self.parts = [b"\x00\x01\x00\x00"]
+        self.pos = 0                                     # offset in the body (alignment base)
+
+    def _align(self, n: int) -> None:
+        pad = (-self.pos) % n
+        if pad:
+            self.parts.append(b"\x00" * pad)
+            self.pos += pad
+
+    def u32(self, v: int) -> None:
+        self._align(4)
+        self.parts.append(_U32.pack(v & 0xFFFFFFFF))
+        self.pos += 4
+
+    def i32(self, v: int) -> None:
+        self._align(4)
+        self.parts.append(_I32.pack(v))
+        self.pos += 4
+
+    def u8(self, v: int) -> None:
+        self.parts.append(bytes((v & 0xFF,)))
+        self.pos += 1
+
+    def string(self, v: str) -> None:
+        b = str(v).encode("utf-8") + b"\x00"
+        self.u32(len(b))
+        self.parts.append(b)
+        self.pos += len(b)
+
+    def raw(self, b: bytes) -> None:
+        self.parts.append(b)
+        self.pos += len(b)
+
+    def header(self, h: dict) -> None:
+        self.i32(int(h["stamp"]["sec"]))
+        self.u32(int(h["stamp"]["nanosec"]))
+        self.string(h["frame_id"])
+
+    def bytes(self) -> bytes:
+        return b"".join(self.parts)
 
 
-def result_messages(r: WindowResult, stamp_ns: int, with_hhs: bool = True) -> dict:
-    """``{topic: message-field dict}`` of one result, as the live monitor publishes it.
+def encode_result(type_name: str, fields_: dict) -> bytes:
+    """CDR of a ``DiagnosticArray``, ``String`` or ``Image`` given as message fields (messages.py form)."""
+    c = _Cdr()
+    if type_name == STRING_TYPE:
+        c.string(fields_["data"])
+    elif type_name == DIAGNOSTIC_ARRAY_TYPE:
+        c.header(fields_["header"])
+        c.u32(len(fields_["status"]))
+        for st in fields_["status"]:
+            c.u8(int(st["level"]))
+            c.string(st["name"])
+            c.string(st["message"])
+            c.string(st["hardware_id"])
+            c.u32(len(st["values"]))
+            for kv in st["values"]:
+                c.string(kv["key"])
+                c.string(kv["value"])
+    elif type_name == IMAGE_TYPE:
+        c.header(fields_["header"])
+        c.u32(int(fields_["height"]))
+        c.u32(int(fields_["width"]))
+        c.string(fields_["encoding"])
+        c.u8(int(fields_["is_bigendian"]))
+        c.u32(int(fields_["step"]))
+        data = bytes(fields_["data"])
+        c.u32(len(data))
+        c.raw(data)
+    else:
+        raise ValueError(f"type_name = {type_name!r} is invalid: allowed {STRING_TYPE}, {DIAGNOSTIC_ARRAY_TYPE}, "
+                         f"{IMAGE_TYPE}")
+    return c.bytes()
 
-    Uses ``hht_monitor_node.messages`` (the node's own conversion) when it provides
-    ``result_messages``; otherwise the same topics and types built here.
-    """
-    try:
-        from . import messages as _m                     # the live node's conversion
-    except ImportError:
-        _m = None
-    fn = getattr(_m, "result_messages", None) if _m is not None else None
-    if callable(fn):
-        out = fn(r, stamp_ns, with_hhs=with_hhs)
-        return {k: v for k, v in out.items() if with_hhs or k != HHS_TOPIC}
-    return _fallback_messages(r, stamp_ns, with_hhs)
 
-
-def write_results_mcap(path, results, log_times, *, hhs: bool = True, compression: str = "zstd") -> dict:
-    """Write ``/diagnostics``, ``/hht_monitor/fault`` (and ``/hht_monitor/hhs``) of every result to
-    ``path``, each at its ``log_time``; return the message count per topic."""
+def write_results_mcap(path, run: OfflineRun, *, hhs: bool = True, compression: str = "zstd",
+                       hardware_id: str = "rotor", colormap: str = "viridis", dynamic_range_db: float = 60.0) -> dict:
+    """Write what the node publishes for ``run`` (``/hht_monitor/fault``, ``/diagnostics``, and with
+    ``hhs`` ``/hht_monitor/hhs``) to ``path``, each at the ``log_time`` of the vibration message that
+    caused it, with the node's offered QoS (as its ``record`` parameter writes them); return the
+    message count per topic."""
+    from . import messages as M
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    qos = qos_profile_yaml()
     with McapRecorder(path, compression=compression, flush_every_s=None) as rec:
-        for topic, tname in RESULT_TYPES.items():
-            if hhs or topic != HHS_TOPIC:
-                rec.register_topic(topic, tname, qos_profiles=qos)
-        for r, ns in zip(results, log_times):
-            for topic, msg in result_messages(r, ns, with_hhs=hhs).items():
-                rec.add(topic, RESULT_TYPES[topic], msg, ns)
+        reg = [(M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, qos_profile_yaml(depth=10)),
+               (M.FAULT_TOPIC, M.STRING_TYPE, qos_profile_yaml(durability="transient_local", depth=100))]
+        if hhs:
+            reg.append((M.HHS_TOPIC, M.IMAGE_TYPE, qos_profile_yaml(depth=10)))
+        for topic, tname, q in reg:
+            rec.register_topic(topic, tname, qos_profiles=q)
+        for out in run.outputs:
+            for topic, tname, fields_ in output_messages(out, hhs=hhs, hardware_id=hardware_id, colormap=colormap,
+                                                         dynamic_range_db=dynamic_range_db):
+                rec.add_raw(topic, tname, encode_result(tname, fields_), out.log_time_ns)
         return rec.topic_counts()
 
 
@@ -293,7 +418,7 @@ def _unwrapped(angle: np.ndarray) -> np.ndarray:
 
 def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: int | None = 1,
                  summary: bool = True, hhs: bool = True, results: bool = True,
-                 revolutions: int = 4, torsional_hz: float | None = PAPER_TORSIONAL_HZ, detector_config=None,
+                 revolutions: int = 4, torsional_hz: float | None = None, detector_config=None,
                  hht_options: dict | None = None, topic: str = VIBRATION_TOPIC, max_windows: int | None = None,
                  write_json: bool = True) -> dict:
     """Run the monitor pipeline over a recording; return the report (JSON-ready dict).
@@ -316,7 +441,8 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
     write_json : bool
         Write ``out_dir/analysis.json`` (the returned report).
     revolutions, torsional_hz, detector_config
-        The pipeline's settings (default: the monitor node's).
+        The pipeline's settings (default: the monitor node's: 4 revolutions, the torsional natural
+        frequency estimated per window, the default detector).
 
     The report holds: ``source``, ``truncated`` / ``stop_reason`` / ``complete`` of the file,
     ``stream`` (gaps, duplicates: :meth:`StreamChecker.report`), ``windows`` (per analysed
@@ -351,7 +477,9 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
         "n_windows": len(run.results), "n_discarded": pipe.n_discarded,
         "pending_samples": pipe.pending_samples,
         "decisions": counts, "majority": majority,
-        "windows": windows, "discarded": discarded, "events": dict(pipe.event_counts),
+        "windows": windows, "discarded": discarded,
+        "events": dict(pipe.event_counts, **({"malformed": len(run.malformed)} if run.malformed else {})),
+        "malformed": run.malformed,
         "results_mcap": None, "results_topics": {}, "figures": [],
         "stopped_after": max_windows if max_windows is not None and len(run.results) >= max_windows else None,
     }
@@ -397,7 +525,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
         out.mkdir(parents=True, exist_ok=True)
         if results:
             rp = results_path(src, out)
-            report["results_topics"] = write_results_mcap(rp, run.results, run.log_times, hhs=hhs)
+            report["results_topics"] = write_results_mcap(rp, run, hhs=hhs)
             report["results_mcap"] = str(rp)
     report["timing"] = {"decode_s": run.decode_s, "pipeline_s": run.pipeline_s,
                         "total_s": time.perf_counter() - t_start,
@@ -559,15 +687,18 @@ def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: fl
         tmp = Path(tmp)
         if path is not None:
             rec = Path(path)
+            label = str(rec)
         else:
-            rec = _tiled_recording(_default_bench_recording(tmp), tmp / "bench_crack_rub.mcap", seconds)
+            src = _default_bench_recording(tmp)
+            rec = _tiled_recording(src, tmp / "bench_crack_rub.mcap", seconds)
+            label = f"{src.parent.name}/{src.name} tiled to {seconds:g} s (uncompressed, as recorded live)"
         run_mcap(rec)                                  # warm caches (numba, imports, file)
         dec, pipe_t, full, per_win = [], [], [], []
         n_samples = fs = n_win = None
         for _ in range(repeats):
             t = time.perf_counter()
             n = 0
-            for _, item in iter_vibration(rec):
+            for _, item, _ in iter_vibration(rec):
                 if isinstance(item, Chunk):
                     n += item.n
                     fs = item.fs
@@ -584,8 +715,7 @@ def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: fl
                 full.append(time.perf_counter() - t)
         data_s = n_samples / fs if fs else 0.0
         med = statistics.median
-        out = {"recording": str(rec) if path is not None else "bags/paper_crack_rub.mcap tiled to "
-               f"{seconds:g} s (uncompressed, as recorded live)", "data_s": data_s, "samples": n_samples, "windows": n_win,
+        out = {"recording": label, "data_s": data_s, "samples": n_samples, "windows": n_win,
                "repeats": repeats,
                "decode_s": med(dec), "decode_x_realtime": data_s / med(dec),
                "pipeline_s": med(pipe_t), "pipeline_x_realtime": data_s / med(pipe_t),
@@ -601,9 +731,13 @@ def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: fl
 
 # --------------------------------------------------------------------------- CLI (rotor-hht analyze FILE.mcap)
 
-def cmd_analyze_mcap(args, torsional_hz) -> int:
-    """``rotor-hht analyze FILE.mcap --out DIR [--json]``: 0 complete, 1 truncated (still analysed), 2 error."""
+def cmd_analyze_mcap(args) -> int:
+    """``rotor-hht analyze FILE.mcap --out DIR [--json]``: 0 complete, 1 truncated (still analysed), 2 error.
+
+    The torsional natural frequency is the node's default (estimated per window) unless
+    ``--torsional-hz`` gives one (as the node's ``torsional_hz`` parameter)."""
     import sys
+    torsional_hz = None if args.estimate_tn or args.torsional_hz is None else args.torsional_hz
     fw = None if args.figure_windows is not None and args.figure_windows < 0 else args.figure_windows
     try:
         rep = analyze_mcap(args.file, args.out, figures=not args.no_figures, figure_windows=fw,

@@ -113,7 +113,7 @@ def _from_fault_json(text: str) -> dict | None:
 
 def _from_status(st) -> dict | None:
     name = getattr(st, "name", "")
-    if name != STATUS_NAME and not name.startswith("hht_monitor"):
+    if name != STATUS_NAME and not name.endswith("rotor fault"):      # not the input-stream status
         return None
     values = {getattr(kv, "key", ""): getattr(kv, "value", "") for kv in getattr(st, "values", [])}
     level = getattr(st, "level", None)
@@ -124,12 +124,13 @@ def _from_status(st) -> dict | None:
         dec = {0: "healthy", 2: "crack_rub"}.get(level)      # WARN alone does not say which fault
     if dec is None:
         return None
-    scores = {k[len("score_"):]: _num(v) for k, v in values.items() if k.startswith("score_")}
+    scores = {k.split(".", 1)[1] if "." in k else k[len("score_"):]: _num(v) for k, v in values.items()
+              if k.startswith(("score.", "score_"))}
     return {"window": _int(values.get("window", values.get("index"))),
-            "t0": _num(values.get("t0_s", values.get("t0"))), "decision": dec,
+            "t0": _num(values.get("window_start_s", values.get("t0_s", values.get("t0")))), "decision": dec,
             "level": _LEVEL_NAMES.get(level, str(level)), "window_decision": values.get("window_decision"),
-            "scores": scores, "first_index": _int(values.get("first_index")),
-            "last_index": _int(values.get("last_index"))}
+            "scores": scores, "first_index": _int(values.get("first_sample", values.get("first_index"))),
+            "last_index": _int(values.get("last_sample", values.get("last_index")))}
 
 
 def recorded_decisions(path, info: ScanInfo | None = None) -> tuple[str | None, list[dict]]:
@@ -138,22 +139,26 @@ def recorded_decisions(path, info: ScanInfo | None = None) -> tuple[str | None, 
     ``/hht_monitor/fault`` (JSON) if it has any, else ``/diagnostics`` (the ``hht_monitor``
     status); ``(None, [])`` when neither holds a decision. Each dict: ``log_time_ns``,
     ``window``, ``t0``, ``decision``, ``level``, ``window_decision``, ``scores``,
-    ``first_index``, ``last_index`` (None when the message does not say).
+    ``first_index``, ``last_index`` (None when the message does not say). A window's status
+    repeated by the node between windows is taken once.
     """
     found: dict[str, list] = {FAULT_TOPIC: [], DIAGNOSTICS_TOPIC: []}
-    try:
-        for m in read_messages(path, [FAULT_TOPIC, DIAGNOSTICS_TOPIC], info):
-            if m.topic == FAULT_TOPIC:
-                d = _from_fault_json(getattr(m.msg, "data", ""))
-                if d is not None:
-                    found[FAULT_TOPIC].append({"log_time_ns": m.log_time_ns, **d})
-            else:
-                for st in getattr(m.msg, "status", []):
-                    d = _from_status(st)
-                    if d is not None:
-                        found[DIAGNOSTICS_TOPIC].append({"log_time_ns": m.log_time_ns, **d})
-    except McapError:
-        raise
+    seen: dict[str, set] = {FAULT_TOPIC: set(), DIAGNOSTICS_TOPIC: set()}
+
+    def add(topic, d, t):
+        # the node repeats the last window's status between windows (periodic / state diagnostics)
+        if d is None or (d["window"] is not None and d["window"] in seen[topic]):
+            return
+        if d["window"] is not None:
+            seen[topic].add(d["window"])
+        found[topic].append({"log_time_ns": t, **d})
+
+    for m in read_messages(path, [FAULT_TOPIC, DIAGNOSTICS_TOPIC], info):
+        if m.topic == FAULT_TOPIC:
+            add(FAULT_TOPIC, _from_fault_json(getattr(m.msg, "data", "")), m.log_time_ns)
+        else:
+            for st in getattr(m.msg, "status", []):
+                add(DIAGNOSTICS_TOPIC, _from_status(st), m.log_time_ns)
     for topic in (FAULT_TOPIC, DIAGNOSTICS_TOPIC):
         if found[topic]:
             return topic, found[topic]

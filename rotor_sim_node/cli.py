@@ -11,7 +11,8 @@ import argparse
 import importlib
 import sys
 
-_MODULES = ("rotor_sim_node.sim_cli", "hht_monitor_node.cli", "msgs_util.cli", "rotor_sim_node.ros_cli")
+_MODULES = ("rotor_sim_node.sim_cli", "hht_monitor_node.cli", "msgs_util.cli", "rotor_sim_node.ros_cli",
+            "hht_monitor_node.ros_bench")
 
 
 def build_parser() -> argparse.ArgumentParser:

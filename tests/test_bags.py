@@ -48,7 +48,8 @@ def test_the_four_bags_are_there_and_small():
 def test_bag_info_complete_and_gap_free(case):
     info = bag_info(_bag(case))
     assert info["complete"] and info["has_summary"] and not info["truncated"] and info["profile"] == "ros2"
-    assert {t: v["type"] for t, v in info["topics"].items()} == {VIBRATION_TOPIC: MSG_TYPE, GROUND_TRUTH_TOPIC: MSG_TYPE}
+    assert {t: v["type"] for t, v in info["topics"].items()} == \
+        {VIBRATION_TOPIC: MSG_TYPE, GROUND_TRUTH_TOPIC: MSG_TYPE}
     for topic in (VIBRATION_TOPIC, GROUND_TRUTH_TOPIC):
         s = info["streams"][topic]
         assert s["ok"] and s["samples"] == 17280 and s["first_index"] == 0 and s["fs"] == pytest.approx(5270.4)

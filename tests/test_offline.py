@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hht_monitor_node.features import PAPER_TORSIONAL_HZ
+from hht_monitor_node.messages import STREAM_STATUS_NAME
 from hht_monitor_node.offline import (DIAGNOSTICS_TOPIC, FAULT_TOPIC, HHS_TOPIC, RESULT_TYPES, STATUS_NAME,
                                       analyze_mcap, bench_offline, load_mcap, results_path, run_mcap)
 from hht_monitor_node.pipeline import MonitorPipeline, arrays_to_chunks, run_arrays
@@ -34,7 +35,7 @@ def crack_rub():
 @pytest.fixture(scope="module")
 def reference(crack_rub):
     arrays, fs = crack_rub
-    return run_arrays(arrays, fs, chunk_size=90, torsional_hz=PAPER_TORSIONAL_HZ)
+    return run_arrays(arrays, fs, chunk_size=90)          # the node's default: torsional_hz estimated
 
 
 def _write(path, chunks, *, extra=None):
@@ -83,8 +84,8 @@ def test_chunk_size_does_not_matter(tmp_path, crack_rub, reference, size):
     assert _key(run_mcap(path).results) == _key(reference[0])
 
 
-def _feed(chunks):
-    pipe = MonitorPipeline(torsional_hz=PAPER_TORSIONAL_HZ)
+def _feed(chunks, **kw):
+    pipe = MonitorPipeline(**kw)
     out = []
     for c in chunks:
         out.extend(pipe.feed(c))
@@ -116,14 +117,30 @@ def test_duplicates_and_reordering_in_file_order(tmp_path, crack_rub):
     assert _discarded(run.pipeline) == _discarded(pipe) == [(1, "duplicate"), (2, "gap")]
 
 
-def test_a_bad_message_is_reported_by_the_pipeline(tmp_path, crack_rub, reference):
+def test_a_bad_message_is_reported_and_skipped_as_the_node_does(tmp_path, crack_rub, reference):
     arrays, fs = crack_rub
     chunks = arrays_to_chunks(arrays, fs, chunk_size=90)
     bad = bytearray(chunk_to_cdr(chunks[0]))
     bad[30:40] = b"xxxxxxxxxx"                                   # breaks the layout label
-    run = run_mcap(_write(tmp_path / "bad.mcap", [bytes(bad), b"\x00\x01", *chunks]))
-    assert run.pipeline.event_counts["malformed"] == 2
+    path = _write(tmp_path / "bad.mcap", [bytes(bad), b"\x00\x01", *chunks])
+    run = run_mcap(path)
+    assert [e["kind"] for e in run.malformed] == ["malformed", "malformed"]
+    assert "malformed" not in run.pipeline.event_counts           # never fed, as in the node
     assert _key(run.results) == _key(reference[0])
+    assert run.counts()["malformed_messages"] == 2
+    rep = analyze_mcap(path, tmp_path / "out", figures=False, summary=False)
+    assert rep["events"] == {"malformed": 2} and len(rep["malformed"]) == 2
+    # the node publishes a state diagnostics after each, input-stream status WARN
+    diag = [m.msg for m in read_messages(rep["results_mcap"], DIAGNOSTICS_TOPIC)]
+    assert len(diag) == 2 + 4
+    stream = [s for s in diag[0].status if s.name == STREAM_STATUS_NAME][0]
+    assert stream.level == 1 and "malformed" in stream.message
+
+
+def test_a_different_torsional_frequency_is_the_nodes_parameter(recording, crack_rub):
+    arrays, fs = crack_rub
+    ref, _ = run_arrays(arrays, fs, chunk_size=90, torsional_hz=PAPER_TORSIONAL_HZ)
+    assert _key(run_mcap(recording, torsional_hz=PAPER_TORSIONAL_HZ).results) == _key(ref)
 
 
 def test_truncated_recording(tmp_path, crack_rub, reference, capsys):
@@ -149,28 +166,37 @@ def test_truncated_recording(tmp_path, crack_rub, reference, capsys):
 
 
 def test_results_mcap_has_the_live_topics(tmp_path, recording, reference):
+    from hht_monitor_node import messages as M
     rep = analyze_mcap(recording, tmp_path, figures=False, summary=False)
     rp = results_path(recording, tmp_path)
     assert rep["results_mcap"] == str(rp) and rp.name == "crack_rub.results.mcap"
     assert rep["results_topics"] == {DIAGNOSTICS_TOPIC: 4, FAULT_TOPIC: 4, HHS_TOPIC: 4}
     msgs = list(read_messages(rp))
     assert {m.topic: m.type_name for m in msgs} == RESULT_TYPES
-    faults = [json.loads(m.msg.data) for m in msgs if m.topic == FAULT_TOPIC]
+    run = run_mcap(recording)
     ref = reference[0]
-    assert [(f["index"], f["decision"], f["scores"]) for f in faults] == \
+    faults = [json.loads(m.msg.data) for m in msgs if m.topic == FAULT_TOPIC]
+    # exactly the node's messages (hht_monitor_node.messages), built from the same results and counts
+    want = [json.loads(M.fault_fields(r, counts=o.counts, hardware_id="rotor", latency_s=None)["data"])
+            for r, o in zip(ref, run.outputs)]
+    assert faults[-1]["counts"]["windows_analysed"] == 4 and faults[-1]["counts"]["malformed_messages"] == 0
+    for a, b in zip(faults, want):
+        a.pop("processing_ms"), b.pop("processing_ms")           # timing of the two runs
+        assert a == b
+    assert [(f["window"], f["fault"], f["scores"]) for f in faults] == \
         [(r.index, r.decision, {k: round(v, 4) for k, v in r.scores.items()}) for r in ref]
     assert all("evidence" in f and "features" in f for f in faults)
     diags = [m for m in msgs if m.topic == DIAGNOSTICS_TOPIC]
     st = diags[0].msg.status[0]
-    assert st.name == STATUS_NAME and st.level == 2
+    assert st.name == STATUS_NAME and st.level == 2 and st.hardware_id == "rotor"
     values = {kv.key: kv.value for kv in st.values}
-    assert values["decision"] == "crack_rub"
+    assert values["decision"] == "crack_rub" and values["window"] == "0"
+    assert diags[0].msg.status[1].name == STREAM_STATUS_NAME and diags[0].msg.status[1].level == 0
     img = [m.msg for m in msgs if m.topic == HHS_TOPIC][0]
-    assert (img.height, img.width, img.encoding, img.step) == (100, 180, "32FC1", 720)
-    hhs = np.frombuffer(bytes(img.data), dtype=np.float32).reshape(100, 180)
-    assert np.allclose(np.flipud(hhs).T, ref[0].hhs.astype(np.float32))
+    assert (img.height, img.width, img.encoding, img.step) == (100, 180, "rgb8", 540)
+    assert bytes(img.data) == M.hhs_rgb(ref[0].hhs).tobytes()
     # the log times are those of the completing vibration messages
-    assert [m.log_time_ns for m in msgs if m.topic == FAULT_TOPIC] == run_mcap(recording).log_times
+    assert [m.log_time_ns for m in msgs if m.topic == FAULT_TOPIC] == run.log_times
     # and the independent reader agrees
     from pathlib import Path
 
@@ -179,7 +205,9 @@ def test_results_mcap_has_the_live_topics(tmp_path, recording, reference):
     with AnyReader([Path(rp)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
         assert {c.topic: c.msgtype for c in r.connections} == RESULT_TYPES
         decoded = [r.deserialize(raw, c.msgtype) for c, _, raw in r.messages() if c.topic == FAULT_TOPIC]
-    assert [json.loads(m.data)["decision"] for m in decoded] == ["crack_rub"] * 4
+        qos = {c.topic: c.ext.offered_qos_profiles[0] for c in r.connections}
+    assert [json.loads(m.data)["fault"] for m in decoded] == ["crack_rub"] * 4
+    assert qos[FAULT_TOPIC].durability.name == "TRANSIENT_LOCAL" and qos[FAULT_TOPIC].depth == 100
 
 
 def test_no_hhs_option(tmp_path, recording):
@@ -246,3 +274,24 @@ def test_bench_offline_reports_the_rate(tmp_path, recording):
     assert r["windows"] == 4 and r["data_s"] == pytest.approx(5760 / 5270.4)
     assert r["decode_x_realtime"] > r["pipeline_x_realtime"] > 1.0
     assert "cores" in r["machine"] and len(r["load_average"]) == 3
+
+
+def test_fast_result_encoder_matches_mcap_ros2(recording):
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    from hht_monitor_node import messages as M
+    from hht_monitor_node.offline import encode_result, output_messages
+    from msgs_util import msg_defs
+    enc = {t: serialize_dynamic(t, msg_defs.full_text(t))[t] for t in set(RESULT_TYPES.values())}
+    run = run_mcap(recording)
+    cases = [m for o in run.outputs for m in output_messages(o)]
+    cases += [(DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, M.stale_diagnostics_fields(123, None, hardware_id="rötor")),
+              (DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, M.waiting_diagnostics_fields(5, message="")),
+              (FAULT_TOPIC, M.STRING_TYPE, {"data": ""}),
+              (HHS_TOPIC, M.IMAGE_TYPE, {"header": {"stamp": {"sec": -1, "nanosec": 7}, "frame_id": "x"},
+                                         "height": 1, "width": 3, "encoding": "rgb8", "is_bigendian": 0,
+                                         "step": 9, "data": bytes(range(9))})]
+    for _, t, fields_ in cases:
+        assert encode_result(t, fields_) == bytes(enc[t](fields_)), t
+    with pytest.raises(ValueError, match="type_name"):
+        encode_result("std_msgs/msg/Int32", {"data": 1})

@@ -24,13 +24,14 @@ def record_path(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory, record_path):
-    """The scenario, with a params file made from ``--params-yaml`` (two values changed)."""
+    """The scenario, with a params file made from ``--params-yaml`` (three values changed)."""
     r = run_in_netns(NODE + ["--params-yaml"], timeout=60)
     assert r.returncode == 0, r.stderr[-2000:]
     params = yaml.safe_load(r.stdout)
     p = params["/**"]["ros__parameters"]
     p["hardware_id"] = "yaml_rotor"
     p["detector"]["rub_tn_share"]["threshold"] = 0.09
+    p["detector"]["features"]["tn_search_hz"] = [20, 400]       # integers for a double array: accepted
     path = tmp_path_factory.mktemp("params") / "monitor.yaml"
     path.write_text(yaml.safe_dump(params))
     out = run_scenario("monitor", "--params-file", path, "--record", record_path, "--signal", "INT", timeout=240)
@@ -62,7 +63,7 @@ def test_params_file_is_loaded(run):
     assert v["hardware_id"] == "yaml_rotor" and v["detector.rub_tn_share.threshold"] == 0.09
     assert v["revolutions"] == 4 and v["torsional_hz"] == 0.0 and v["publish_image"] is True
     assert v["stale_timeout_s"] == 1.0, "-p stale_timeout_s:=1 (an integer) is taken as a double"
-    assert v["detector.features.tn_search_hz"] == [20.0, 500.0]
+    assert v["detector.features.tn_search_hz"] == [20.0, 400.0]
 
 
 def test_parameters_at_run_time(run):

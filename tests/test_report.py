@@ -1,0 +1,120 @@
+"""``rotor-hht bag report``: bag info, decisions over time (recorded, else offline) and figures."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from hht_monitor_node.offline import DIAGNOSTICS_TOPIC, FAULT_TOPIC, analyze_mcap
+from msgs_util.mcap_io import McapRecorder, ScanInfo, bag_info, read_raw
+from msgs_util.report import bag_report, format_info, recorded_decisions
+
+ROOT = Path(__file__).resolve().parent.parent
+BAG = ROOT / "bags" / "paper_rub.mcap"
+
+
+def _live_like(tmp_path, topics=(FAULT_TOPIC, DIAGNOSTICS_TOPIC)) -> tuple[Path, dict]:
+    """The bag plus the monitor's results, merged by log time: what `rotor-hht run --record` writes."""
+    rep = analyze_mcap(BAG, tmp_path / "offline", figures=False, summary=False)
+    res = Path(rep["results_mcap"])
+    msgs = [(m.log_time_ns, 0, m) for m in read_raw(BAG)]
+    msgs += [(m.log_time_ns + 1000, 1, m) for m in read_raw(res) if m.topic in topics]   # 1 us after the chunk
+    out = tmp_path / "live.mcap"
+    with McapRecorder(out) as rec:
+        for t, _, m in sorted(msgs, key=lambda x: (x[0], x[1])):
+            rec.add_raw(m.topic, m.type_name, m.data, t)
+    return out, rep
+
+
+def test_report_of_a_bag_without_decisions_runs_the_pipeline(tmp_path):
+    rep = bag_report(BAG, tmp_path, figure_windows=1)
+    assert rep["decisions_source"].startswith("offline pipeline")
+    assert [d["decision"] for d in rep["decisions"]] == ["rub"] * 12 and rep["majority"] == "rub"
+    assert [d["window"] for d in rep["decisions"]] == list(range(12))
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == sorted(["paper_rub.info.txt", "paper_rub.info.json", "paper_rub.report.json",
+                            "paper_rub.report.txt", "paper_rub_decisions.png", "paper_rub_w0_lateral_y_m.png",
+                            "paper_rub_w0_lateral_z_m.png", "paper_rub_w0_torsional_rad.png",
+                            "paper_rub_w0_orbit.png"])
+    info = json.loads((tmp_path / "paper_rub.info.json").read_text())
+    assert info["messages"] == 384 and info["complete"]
+    assert (tmp_path / "paper_rub.info.txt").read_text().strip() == format_info(bag_info(BAG))
+    text = (tmp_path / "paper_rub.report.txt").read_text()
+    assert "Stream /rotor/vibration:" in text and "12 decision(s): rub 12; majority rub" in text
+    assert json.loads((tmp_path / "paper_rub.report.json").read_text())["counts"] == {"rub": 12}
+
+
+def test_report_uses_the_recorded_decisions(tmp_path):
+    live, offline = _live_like(tmp_path)
+    topic, dec = recorded_decisions(live)
+    assert topic == FAULT_TOPIC
+    assert [(d["window"], d["decision"]) for d in dec] == [(w["index"], w["decision"]) for w in offline["windows"]]
+    rep = bag_report(live, tmp_path / "rep", figure_windows=1)
+    assert rep["decisions_source"] == f"recorded {FAULT_TOPIC}" and rep["counts"] == {"rub": 12}
+    assert rep["offline"]["stopped_after"] == 1                  # figures only: the pipeline stopped early
+    assert (tmp_path / "rep" / "live_w0_torsional_rad.png").is_file()
+    assert rep["decisions"][3]["t0"] == pytest.approx(offline["windows"][3]["t0"])
+    forced = bag_report(live, tmp_path / "rep2", decisions="offline", figures=False)
+    assert forced["decisions_source"].startswith("offline") and \
+        [d["decision"] for d in forced["decisions"]] == [d["decision"] for d in rep["decisions"]]
+
+
+def test_report_from_diagnostics_alone(tmp_path):
+    live, offline = _live_like(tmp_path, topics=(DIAGNOSTICS_TOPIC,))
+    rep = bag_report(live, tmp_path / "rep", figures=False)
+    assert rep["decisions_source"] == f"recorded {DIAGNOSTICS_TOPIC}"
+    assert [(d["window"], d["decision"], d["level"]) for d in rep["decisions"]] == \
+        [(w["index"], w["decision"], w["level"]) for w in offline["windows"]]
+    assert rep["decisions"][0]["scores"]["rub"] == pytest.approx(offline["windows"][0]["scores"]["rub"], abs=1e-4)
+
+
+def test_report_of_a_truncated_recording(tmp_path, capsys):
+    cut = tmp_path / "cut.mcap"
+    with McapRecorder(cut, chunk_size=32 * 1024) as rec:
+        for m in read_raw(BAG):
+            rec.add_raw(m.topic, m.type_name, m.data, m.log_time_ns)
+    data = cut.read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    rep = bag_report(cut, tmp_path / "rep", figures=False)
+    assert not rep["info"]["complete"] and any("incomplete" in n for n in rep["notes"])
+    assert 0 < len(rep["decisions"]) < 12 and rep["majority"] == "rub"
+    from rotor_sim_node.cli import main
+    assert main(["bag", "report", str(cut), "--out", str(tmp_path / "cli"), "--no-figures"]) == 1
+    assert "INCOMPLETE" in capsys.readouterr().out
+
+
+def test_report_without_vibration_or_decisions(tmp_path):
+    p = tmp_path / "chatter.mcap"
+    with McapRecorder(p) as rec:
+        rec.add("/chatter", "std_msgs/msg/String", {"data": "hello"}, 10**18)
+    rep = bag_report(p, tmp_path / "rep")
+    assert rep["decisions"] == [] and rep["decisions_source"] is None
+    assert any("no decisions" in n for n in rep["notes"])
+    assert (tmp_path / "rep" / "chatter_decisions.png").is_file()
+    with pytest.raises(ValueError, match="no monitor decisions recorded"):
+        bag_report(p, tmp_path / "rep", decisions="recorded")
+
+
+def test_cli_bag_report_json_and_errors(tmp_path, capsys):
+    from rotor_sim_node.cli import main
+    assert main(["bag", "report", str(BAG), "--out", str(tmp_path), "--json", "--no-figures"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["majority"] == "rub" and rep["info"]["streams"]["/rotor/vibration"]["samples"] == 17280
+    assert rep["figures"] == [str(tmp_path / "paper_rub_decisions.png")]
+    assert main(["bag", "report", str(tmp_path / "none.mcap"), "--out", str(tmp_path)]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_bag_info_text_unchanged(capsys):
+    from rotor_sim_node.cli import main
+    assert main(["bag", "info", str(BAG)]) == 0
+    out = capsys.readouterr().out
+    assert out.strip() == format_info(bag_info(BAG))
+    import re
+    assert re.search(r"^  /rotor/vibration +std_msgs/msg/Float64MultiArray +192 msgs$", out, re.M)
+    assert "no gaps, duplicates or reordering" in out
+
+
+def test_recorded_decisions_of_a_plain_bag():
+    assert recorded_decisions(BAG, ScanInfo(str(BAG))) == (None, [])
