@@ -56,6 +56,9 @@ def register(subparsers) -> None:
                    help="four-panel figures of the first N analysed windows (default 1; -1: all)")
     g.add_argument("--no-summary", action="store_true", help="skip the per-channel HHT summary of each window")
     g.add_argument("--no-hhs", action="store_true", help="leave the /hht_monitor/hhs images out of the results MCAP")
+    g.add_argument("--workers", type=int, default=2, metavar="N",
+                   help="processes computing the windows' HHT and features (default 2; 1: serial, one "
+                        "process); the results do not depend on it")
     p.set_defaults(func=_cmd_analyze)
 
     p = subparsers.add_parser("bench-hht", help="time the HHT of one four-revolution window on one core",

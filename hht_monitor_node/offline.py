@@ -28,12 +28,14 @@ A recording cut by a crash (``kill -9``) is read up to its last complete MCAP ch
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
 import platform
 import struct
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -171,6 +173,8 @@ class OfflineRun:
     last_log_ns: int | None = None
     decode_s: float = 0.0
     pipeline_s: float = 0.0
+    workers: int = 1                                      # processes computing the windows (1: this one)
+    precomputed: int = 0                                  # windows whose features came from the pool
 
     @property
     def truncated(self) -> bool:
@@ -188,10 +192,69 @@ NODE_DEFAULTS = {"revolutions": 4, "torsional_hz": None, "hhs_max_order": 20.0, 
                  "image_dynamic_range_db": 60.0}
 
 
+def _check_workers(workers) -> int:
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or not 1 <= workers <= 64:
+        raise ValueError(f"workers = {workers!r} is invalid: allowed an integer in [1, 64] "
+                         "(1: serial, in this process; N > 1: compute_features in N worker processes)")
+    return int(workers)
+
+
+#: windows cut ahead of the sequential pass, per worker (bounds the memory of a long recording)
+_AHEAD_PER_WORKER = 4
+#: bytes of read messages held before the sequential pass catches up, whatever the windows
+_MAX_PENDING_BYTES = 32 << 20
+
+
+class _Cut(ValueError):
+    """Raised by the window cutter's features_fn: the window is recorded, not computed."""
+
+
+def _inputs_digest(args: tuple, kwargs: dict) -> bytes:
+    """Digest of every input of one compute_features call: the arrays' dtype, shape and bytes and
+    the other arguments' repr (exact for floats, the frozen configs and the HHT options)."""
+    h = hashlib.blake2b(digest_size=20)
+    arrays = (*args[:3], kwargs.get("shaft_angle_deg"))
+    for a in arrays:
+        if a is None:
+            h.update(b"None;")
+            continue
+        a = np.asarray(a)
+        h.update(f"{a.dtype.str}{a.shape};".encode())
+        h.update(np.ascontiguousarray(a).data)
+    rest = sorted((k, v) for k, v in kwargs.items() if k != "shaft_angle_deg")
+    h.update(repr((args[3:], rest)).encode())
+    return h.digest()
+
+
+def _pack_inputs(args: tuple, kwargs: dict) -> tuple:
+    """The window's inputs for a worker: the three channels as one (n, 3) C-contiguous array, as
+    the pipeline holds them (so the worker sees the same memory layout: strided column views)."""
+    sig = np.stack([np.asarray(a) for a in args[:3]], axis=1)
+    return sig, args[3:], kwargs
+
+
+def _window_features(sig, args: tuple, kwargs: dict):
+    """Worker: compute_features of one window; ``(ok, result or the ValueError, seconds)``; of the
+    HHTs only ``lateral_y`` is returned (the pipeline uses its spectrum)."""
+    from .features import compute_features
+    t = time.perf_counter()
+    try:
+        feats, hhts = compute_features(sig[:, 0], sig[:, 1], sig[:, 2], *args, **kwargs)
+    except ValueError as exc:
+        return False, exc, time.perf_counter() - t
+    return True, (feats, {"lateral_y": hhts["lateral_y"]}), time.perf_counter() - t
+
+
+def _pool_context():
+    import multiprocessing as mp
+    methods = mp.get_all_start_methods()
+    return mp.get_context("fork" if "fork" in methods else "spawn")
+
+
 def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | None = None,
              keep_samples: bool = False, revolutions: int = 4, torsional_hz: float | None = None,
              detector_config=None, max_windows: int | None = None, event_hold_s: float = 5.0,
-             **pipeline_options) -> OfflineRun:
+             workers: int = 2, **pipeline_options) -> OfflineRun:
     """Feed every chunk on ``topic`` of the recording, in file order, into the monitor pipeline, as
     ``hht_monitor_node`` does with each message it receives.
 
@@ -201,11 +264,24 @@ def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | 
     ``keep_samples``: also return the samples of every analysed window (for the HHT summary and
     the figures). ``max_windows``: stop reading after that many results. ``event_hold_s``: how long
     (recording time) an anomaly stays in the input-stream status, like the node's parameter.
+
+    ``workers`` (default 2): ``1`` runs everything in this process, one message after the
+    other. ``N > 1``: a first pass (a copy of the pipeline whose ``features_fn`` only records
+    the window's inputs) cuts the windows as the file is read and hands ``compute_features`` of
+    each to a pool of N processes, a bounded number ahead; the real pipeline then takes every
+    message exactly as with ``workers=1`` and its ``features_fn`` returns the precomputed
+    result whose inputs (bytes of every array, every other argument) are identical to the ones
+    it is called with, or computes it itself. So every result, event, counter and output is the
+    serial path's (tests/test_offline_parallel.py); ``processing_s`` is then the worker's
+    ``compute_features`` time plus the rest of the window's work here. Serial anyway with
+    ``max_windows`` (reading stops at the same message) or a pipeline with its own ``features_fn``.
     """
+    workers = _check_workers(workers)
     pipe = pipeline if pipeline is not None else MonitorPipeline(
         detector_config, revolutions=revolutions, torsional_hz=torsional_hz, **pipeline_options)
     run = OfflineRun(path=str(path), pipeline=pipe, info=ScanInfo(str(path)))
     buf = _SampleBuffer(keep_samples=int(3 * 360 * pipe.revolutions * 1.5)) if keep_samples else None
+    from .features import compute_features
     from .messages import is_quiet_event
     recent: list = []              # (log_ns, event dict), as the node's _recent (in recording time)
     seen = int(sum(pipe.event_counts.values()))
@@ -217,26 +293,26 @@ def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | 
             recent.pop(0)
         return [e for _, e in recent]
 
-    t_dec = t_pipe = 0.0
-    t = time.perf_counter()
-    for log_ns, item, raw in iter_vibration(path, topic, run.info):
-        t1 = time.perf_counter()
-        t_dec += t1 - t
+    def handle(log_ns, item, n_bytes) -> bool:
+        """One message through the pipeline, as the node; True when ``max_windows`` is reached."""
+        nonlocal seen, last
         run.messages += 1
         run.first_log_ns = log_ns if run.first_log_ns is None else run.first_log_ns
         run.last_log_ns = log_ns
         if not isinstance(item, Chunk):
             e = {"kind": "malformed", "first_index": None, "count": 0,
-                 "detail": f"not a valid chunk ({len(raw.data)} bytes): {str(item)[:300]}", "window": None}
+                 "detail": f"not a valid chunk ({n_bytes} bytes): {str(item)[:300]}", "window": None}
             run.malformed.append(e)
             recent.append((log_ns, e))
             run.outputs.append(Output(log_ns, None, run.counts(), recent_events(log_ns), last))
-            t = time.perf_counter()
-            t_pipe += t - t1
-            continue
+            return False
         if buf is not None:
             buf.add(item)
         results = pipe.feed(item)
+        if worker_s:
+            for r in results:
+                r.processing_s += worker_s.pop(id(r.features), 0.0)
+            worker_s.clear()
         total = int(sum(pipe.event_counts.values()))
         new, seen = total - seen, total
         loud = False
@@ -255,10 +331,101 @@ def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | 
                 run.samples.append(buf.window(r.first_index, r.last_index, pipe.channels))
         if loud and not results:
             run.outputs.append(Output(int(log_ns), None, run.counts(), recent_events(log_ns), last))
-        t = time.perf_counter()
-        t_pipe += t - t1
-        if max_windows is not None and len(run.results) >= max_windows:
-            break
+        return max_windows is not None and len(run.results) >= max_windows
+
+    worker_s: dict = {}            # id(features) -> the worker's compute time, for processing_s
+    parallel = workers > 1 and max_windows is None and pipe.features_fn is compute_features
+    t_dec = t_pipe = 0.0
+    t = time.perf_counter()
+    if not parallel:
+        for log_ns, item, raw in iter_vibration(path, topic, run.info):
+            t1 = time.perf_counter()
+            t_dec += t1 - t
+            stop = handle(log_ns, item, len(raw.data))
+            t = time.perf_counter()
+            t_pipe += t - t1
+            if stop:
+                break
+    else:
+        import copy
+        from concurrent.futures import ProcessPoolExecutor
+        cut: list = []
+        inflight: deque = deque()          # (digest, future) in window order
+
+        def record(*args, **kwargs):
+            cut.append((args, kwargs))
+            raise _Cut("window cut for the worker pool")
+
+        def precomputed(*args, **kwargs):
+            key = _inputs_digest(args, kwargs)
+            for i, (d, fut) in enumerate(inflight):
+                if d == key:
+                    break
+            else:
+                return compute_features(*args, **kwargs)        # not cut ahead: compute here
+            for _ in range(i):
+                inflight.popleft()[1].cancel()                  # windows the pipeline did not finish
+            inflight.popleft()
+            t_wait = time.perf_counter()
+            try:
+                ok, res, secs = fut.result()
+            except Exception:  # noqa: BLE001 - a broken pool: compute here
+                return compute_features(*args, **kwargs)
+            if not ok:
+                raise res                                       # compute_features' ValueError, as here
+            # processing_s: the worker's compute time instead of the wait for it
+            worker_s[id(res[0])] = secs - (time.perf_counter() - t_wait)
+            run.precomputed += 1
+            return res
+
+        cutter = copy.deepcopy(pipe)
+        cutter.features_fn = record
+        pending: deque = deque()           # (log_ns, item, bytes) read, not yet fed to the pipeline
+        pending_bytes = 0
+        ahead = _AHEAD_PER_WORKER * workers
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context())
+        run.workers = workers
+        broken = False
+        pipe.features_fn = precomputed
+        try:
+            for log_ns, item, raw in iter_vibration(path, topic, run.info):
+                t1 = time.perf_counter()
+                t_dec += t1 - t
+                n_bytes = len(raw.data)
+                if isinstance(item, Chunk):
+                    cutter.feed(item)
+                    cutter._pending_events.clear()            # it never returns a result: keep it small
+                    for args, kwargs in cut:
+                        if broken:
+                            break
+                        try:
+                            fut = pool.submit(_window_features, *_pack_inputs(args, kwargs))
+                        except Exception:  # noqa: BLE001 - a broken pool: the pipeline computes
+                            broken = True
+                            break
+                        inflight.append((_inputs_digest(args, kwargs), fut))
+                    cut.clear()
+                pending.append((log_ns, item, n_bytes))
+                pending_bytes += n_bytes
+                while pending and (len(inflight) > ahead or pending_bytes > _MAX_PENDING_BYTES):
+                    m = pending.popleft()
+                    pending_bytes -= m[2]
+                    handle(*m)
+                while len(inflight) > ahead:                    # cut but never asked for
+                    inflight.popleft()[1].cancel()
+                t = time.perf_counter()
+                t_pipe += t - t1
+            t1 = time.perf_counter()
+            t_dec += t1 - t
+            while pending:
+                handle(*pending.popleft())
+            t = time.perf_counter()
+            t_pipe += t - t1
+        finally:
+            pipe.features_fn = compute_features
+            for _, fut in inflight:
+                fut.cancel()
+            pool.shutdown(wait=True, cancel_futures=True)
     run.decode_s, run.pipeline_s = t_dec + (time.perf_counter() - t), t_pipe
     if run.messages == 0:
         have = ", ".join(sorted(run.info.channels)) or "no topics"
@@ -420,7 +587,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
                  summary: bool = True, hhs: bool = True, results: bool = True,
                  revolutions: int = 4, torsional_hz: float | None = None, detector_config=None,
                  hht_options: dict | None = None, topic: str = VIBRATION_TOPIC, max_windows: int | None = None,
-                 write_json: bool = True) -> dict:
+                 write_json: bool = True, workers: int = 2) -> dict:
     """Run the monitor pipeline over a recording; return the report (JSON-ready dict).
 
     Parameters
@@ -440,6 +607,9 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
         Stop after that many analysed windows (the rest of the file is not read).
     write_json : bool
         Write ``out_dir/analysis.json`` (the returned report).
+    workers : int
+        Processes computing the windows' features (:func:`run_mcap`; default 2, 1: serial); the
+        results do not depend on it.
     revolutions, torsional_hz, detector_config
         The pipeline's settings (default: the monitor node's: 4 revolutions, the torsional natural
         frequency estimated per window, the default detector).
@@ -453,7 +623,8 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
     """
     t_start = time.perf_counter()
     run = run_mcap(path, topic=topic, keep_samples=summary or figures, revolutions=revolutions,
-                   torsional_hz=torsional_hz, detector_config=detector_config, max_windows=max_windows)
+                   torsional_hz=torsional_hz, detector_config=detector_config, max_windows=max_windows,
+                   workers=workers)
     pipe = run.pipeline
     out = Path(out_dir) if out_dir is not None else None
     info = run.info
@@ -668,7 +839,8 @@ def _tiled_recording(src: Path, dst: Path, seconds: float) -> Path:
     return dst
 
 
-def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: float = 60.0) -> dict:
+def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: float = 60.0,
+                  workers: int = 2) -> dict:
     """Offline analysis speed of a recording as a multiple of real time (median of ``repeats``).
 
     ``path`` None: the crack_rub reference bag tiled to ``seconds`` of data (the windows are the
@@ -676,13 +848,16 @@ def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: fl
 
     * ``decode``: read the MCAP and decode every vibration chunk (``chunk_from_cdr``);
     * ``pipeline``: decode + :class:`MonitorPipeline` (HHT, features, detector) + write the results
-      MCAP: the offline decisions (``rotor-hht analyze --no-figures --no-summary``);
-    * ``analyze``: as above plus the per-channel HHT summary (``rotor-hht analyze --no-figures``).
+      MCAP: the offline decisions (``rotor-hht analyze --no-figures --no-summary``), with
+      ``workers`` processes (the ``analyze`` default, 2); ``pipeline_serial``: the same with
+      ``workers=1`` (one core, as the live node);
+    * ``analyze``: as ``pipeline`` plus the per-channel HHT summary (``rotor-hht analyze --no-figures``).
     """
     import statistics
     import tempfile
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
         raise ValueError(f"repeats = {repeats!r} is invalid: allowed an integer >= 1")
+    workers = _check_workers(workers)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         if path is not None:
@@ -692,8 +867,8 @@ def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: fl
             src = _default_bench_recording(tmp)
             rec = _tiled_recording(src, tmp / "bench_crack_rub.mcap", seconds)
             label = f"{src.parent.name}/{src.name} tiled to {seconds:g} s (uncompressed, as recorded live)"
-        run_mcap(rec)                                  # warm caches (numba, imports, file)
-        dec, pipe_t, full, per_win = [], [], [], []
+        run_mcap(rec, workers=1)                       # warm caches (numba, imports, file)
+        dec, pipe_t, ser_t, full, per_win = [], [], [], [], []
         n_samples = fs = n_win = None
         for _ in range(repeats):
             t = time.perf_counter()
@@ -705,20 +880,24 @@ def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: fl
             dec.append(time.perf_counter() - t)
             n_samples = n
             t = time.perf_counter()
-            rep = analyze_mcap(rec, tmp / "out", figures=False, summary=False)
-            pipe_t.append(time.perf_counter() - t)
+            rep = analyze_mcap(rec, tmp / "out", figures=False, summary=False, workers=1)
+            ser_t.append(time.perf_counter() - t)
             n_win = rep["n_windows"]
             per_win.append(statistics.median([w["processing_s"] for w in rep["windows"]]) if rep["windows"] else 0.0)
+            t = time.perf_counter()
+            analyze_mcap(rec, tmp / "out", figures=False, summary=False, workers=workers)
+            pipe_t.append(time.perf_counter() - t)
             if summary:
                 t = time.perf_counter()
-                analyze_mcap(rec, tmp / "out", figures=False, summary=True)
+                analyze_mcap(rec, tmp / "out", figures=False, summary=True, workers=workers)
                 full.append(time.perf_counter() - t)
         data_s = n_samples / fs if fs else 0.0
         med = statistics.median
         out = {"recording": label, "data_s": data_s, "samples": n_samples, "windows": n_win,
-               "repeats": repeats,
+               "repeats": repeats, "workers": workers,
                "decode_s": med(dec), "decode_x_realtime": data_s / med(dec),
                "pipeline_s": med(pipe_t), "pipeline_x_realtime": data_s / med(pipe_t),
+               "pipeline_serial_s": med(ser_t), "pipeline_serial_x_realtime": data_s / med(ser_t),
                "window_processing_ms": 1e3 * med(per_win),
                "target_x_realtime": 20.0, "machine": _machine(),
                "load_average": [round(v, 2) for v in os.getloadavg()]}
@@ -742,7 +921,7 @@ def cmd_analyze_mcap(args) -> int:
     try:
         rep = analyze_mcap(args.file, args.out, figures=not args.no_figures, figure_windows=fw,
                            summary=not args.no_summary, hhs=not args.no_hhs, revolutions=args.revolutions,
-                           torsional_hz=torsional_hz)
+                           torsional_hz=torsional_hz, workers=getattr(args, "workers", 2))
     except (McapError, ValueError, OSError) as exc:
         print(f"rotor-hht: error: {exc}", file=sys.stderr)
         return 2

@@ -153,6 +153,10 @@ class MonitorPipeline:
         Passed to the HHT.
     max_events : int
         Length of the ``events`` history kept (counts are kept for all).
+    features_fn : callable, optional
+        Called in place of :func:`~hht_monitor_node.features.compute_features` (same arguments,
+        same ``(features, hhts)`` return; only ``hhts["lateral_y"]`` is used); default
+        ``compute_features``. The offline analysis uses it to compute windows in worker processes.
 
     Bad arguments raise ``ValueError``; bad data never raises (see the module notes).
     """
@@ -160,7 +164,9 @@ class MonitorPipeline:
     def __init__(self, detector_config: DetectorConfig | None = None, revolutions: int = 4,
                  torsional_hz: float | None = None, *, channels: dict | None = None, hhs_max_order: float = 20.0,
                  hhs_n_freq: int = 100, hhs_time_bin: int = 8, hht_options: dict | None = None,
-                 max_events: int = 10000):
+                 max_events: int = 10000, features_fn=None):
+        if features_fn is not None and not callable(features_fn):
+            raise ValueError(f"features_fn = {features_fn!r} is invalid: allowed a callable or None")
         if detector_config is not None and not isinstance(detector_config, DetectorConfig):
             raise ValueError(f"detector_config = {detector_config!r} is invalid: allowed a DetectorConfig or None")
         if (isinstance(revolutions, bool) or not isinstance(revolutions, (int, np.integer))
@@ -192,6 +198,7 @@ class MonitorPipeline:
         self.hhs_n_freq = int(hhs_n_freq)
         self.hhs_time_bin = int(hhs_time_bin)
         self.hht_options = dict(hht_options or {})
+        self.features_fn = compute_features if features_fn is None else features_fn
         self.detector = Detector(self.config)
         self.checker = StreamChecker()
         self.events: deque = deque(maxlen=int(max_events))
@@ -386,9 +393,9 @@ class MonitorPipeline:
                                                           f"from the keyphasor is not usable", window=w.k)
             return
         try:
-            feats, hhts = compute_features(sig[:, 0], sig[:, 1], sig[:, 2], fs, f_rot, torsional_hz=self.torsional_hz,
-                                           config=self.config.features, shaft_angle_deg=angle,
-                                           hht_options=self.hht_options)
+            feats, hhts = self.features_fn(sig[:, 0], sig[:, 1], sig[:, 2], fs, f_rot,
+                                           torsional_hz=self.torsional_hz, config=self.config.features,
+                                           shaft_angle_deg=angle, hht_options=self.hht_options)
             d = self.detector.update(feats)
             hs = hhts["lateral_y"].spectrum(f_max=min(self.hhs_max_order * f_rot, fs / 2), n_freq=self.hhs_n_freq,
                                             time_bin=self.hhs_time_bin)

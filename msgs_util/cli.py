@@ -1,6 +1,6 @@
 """``rotor-hht bag info FILE.mcap [--json]``, ``rotor-hht bag recover CUT.mcap OUT.mcap``,
 ``rotor-hht bag report FILE.mcap --out DIR [--json]``, ``rotor-hht bench-mcap [--json]``,
-``rotor-hht bench-offline [FILE.mcap] [--json]``."""
+``rotor-hht bench-offline [FILE.mcap] [--workers N] [--json]``."""
 from __future__ import annotations
 
 import argparse
@@ -50,6 +50,9 @@ def register(subparsers) -> None:
     bo.add_argument("--repeats", type=int, default=3, metavar="N", help="timed repetitions, median (default 3)")
     bo.add_argument("--seconds", type=float, default=60.0, metavar="S",
                     help="without FILE: seconds of data (the reference bag repeated; default 60)")
+    bo.add_argument("--workers", type=int, default=2, metavar="N",
+                    help="processes computing the windows, as rotor-hht analyze (default 2; the serial "
+                         "figure, 1, is reported too)")
     bo.add_argument("--json", action="store_true", help="print JSON instead of text")
     bo.set_defaults(func=_cmd_bench_offline)
 
@@ -133,7 +136,7 @@ def _cmd_bench_offline(args: argparse.Namespace) -> int:
     from .mcap_io import McapError
 
     try:
-        r = bench_offline(args.file, repeats=args.repeats, seconds=args.seconds)
+        r = bench_offline(args.file, repeats=args.repeats, seconds=args.seconds, workers=args.workers)
     except (McapError, ValueError, RuntimeError, OSError) as exc:
         print(f"rotor-hht bench-offline: error: {exc}", file=sys.stderr)
         return 2
@@ -145,8 +148,10 @@ def _cmd_bench_offline(args: argparse.Namespace) -> int:
         print(f"  MCAP read + decode:                    {r['decode_x_realtime']:7.0f}x real time "
               f"({1e3 * r['decode_s']:.1f} ms)")
         print(f"  + monitor pipeline + results MCAP:     {r['pipeline_x_realtime']:7.1f}x real time "
-              f"({1e3 * r['pipeline_s']:.0f} ms; HHT + detector {r['window_processing_ms']:.1f} ms per window; "
-              f"target >= {r['target_x_realtime']:g}x)")
+              f"({1e3 * r['pipeline_s']:.0f} ms, {r['workers']} worker(s); target >= {r['target_x_realtime']:g}x)")
+        print(f"    the same serially (one process):     {r['pipeline_serial_x_realtime']:7.1f}x real time "
+              f"({1e3 * r['pipeline_serial_s']:.0f} ms; HHT + detector {r['window_processing_ms']:.1f} ms per "
+              "window)")
         if "analyze_x_realtime" in r:
             print(f"  + per-channel HHT summary (analyze):   {r['analyze_x_realtime']:7.1f}x real time "
                   f"({1e3 * r['analyze_s']:.0f} ms)")

@@ -23,6 +23,7 @@ for raw subscriptions and for recording.
 from __future__ import annotations
 
 import array
+import functools
 import importlib
 import math
 import re
@@ -402,6 +403,23 @@ def _as_float_array(data: Any, path: str) -> np.ndarray:
     return arr
 
 
+@functools.lru_cache(maxsize=64)
+def _parse_labels_cached(l0: str, l1: str):
+    fs, meta = parse_sample_label(l0)
+    channels, units = parse_channel_label(l1)
+    return fs, tuple(meta.items()), channels, units
+
+
+def _parse_labels(l0, l1):
+    """Both labels parsed; a stream repeats the same two labels, so parses are cached."""
+    if not (isinstance(l0, str) and isinstance(l1, str)):
+        fs, meta = parse_sample_label(l0)          # raises the MessageError naming the field
+        channels, units = parse_channel_label(l1)
+        return fs, meta, channels, units
+    fs, meta, channels, units = _parse_labels_cached(l0, l1)
+    return fs, dict(meta), channels, units
+
+
 def unpack_chunk(msg: Any) -> Chunk:
     """Decode a Float64MultiArray (dict, rclpy/mcap_ros2/rosbags message object) into a Chunk.
 
@@ -421,8 +439,7 @@ def unpack_chunk(msg: Any) -> Chunk:
         raise MessageError("layout.data_offset", offset, "0")
     l0 = _get(dims[0], "label", "layout.dim[0].label")
     l1 = _get(dims[1], "label", "layout.dim[1].label")
-    fs, meta = parse_sample_label(l0)
-    channels, units = parse_channel_label(l1)
+    fs, meta, channels, units = _parse_labels(l0, l1)
     n = _as_uint(_get(dims[0], "size", "layout.dim[0].size"), "layout.dim[0].size")
     c = _as_uint(_get(dims[1], "size", "layout.dim[1].size"), "layout.dim[1].size")
     s0 = _as_uint(_get(dims[0], "stride", "layout.dim[0].stride"), "layout.dim[0].stride")

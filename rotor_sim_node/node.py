@@ -396,7 +396,10 @@ def main(args=None, *, stream_factory: Callable | None = None) -> int:
     code = 0
     try:
         node = RotorSimNode(stream_factory=stream_factory)
-        rclpy.spin_until_future_complete(node, node.done)
+        # not spin_until_future_complete: rclpy 7.1 adds a done-callback to the future on every
+        # spin (ros2/rclpy#1371), a leak of about 3 MB/min with the 5 ms timer
+        while rclpy.ok() and not node.done.done():
+            rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except _rclpy.RCLError:
