@@ -210,16 +210,21 @@ def _cmd_bench(args) -> int:
 
 def _cmd_evaluate(args) -> int:
     from .evaluate import evaluate, format_report
-    progress = None
-    if not args.json and sys.stderr.isatty():
-        def progress(done, total):
-            print(f"\r{done}/{total} cases", end="" if done < total else "\n", file=sys.stderr, flush=True)
+    from tqdm import tqdm
+    bar = tqdm(unit="case", desc="evaluate", disable=args.json, file=sys.stderr, mininterval=0.5)
+
+    def progress(done, total):
+        bar.total = total
+        bar.update(done - bar.n)
+
     try:
         rep = evaluate(args.cases, args.seed, windows=args.windows, workers=args.workers,
                        paper=not args.no_paper, tn_mode="estimate" if args.estimate_tn else "config",
                        progress=progress)
     except ValueError as exc:
         return _error(str(exc))
+    finally:
+        bar.close()
     if args.json:
         print(json.dumps(_clean_json(rep.as_dict(with_cases=args.cases_detail)), indent=1))
     else:

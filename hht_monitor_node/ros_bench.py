@@ -98,17 +98,6 @@ def proc_rss_mb(pid: int) -> float | None:
     return None
 
 
-def _cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 # --------------------------------------------------------------------------- one live run
 
 class LiveRun:
@@ -400,7 +389,8 @@ def bench(case: str = "crack_rub", seconds: float = 20.0, fast_seconds: float = 
     fast["backlog_growth_share"] = growth
     keeps_up = bool(fast["monitor_windows_analysed"] == fast["windows_expected"] and growth < 0.01
                     and (lt.get("last_third_median") or math.inf) < 100.0)
-    return {"machine": {"cpu": _cpu_name(), "cores": os.cpu_count(), "python": platform.python_version()},
+    from rotor_sim_node.bench import cpu_name
+    return {"machine": {"cpu": cpu_name(), "cores": os.cpu_count(), "python": platform.python_version()},
             "real_time": rt, "fast": fast, "monitor_keeps_up": keeps_up,
             "targets": {"sim_cpu_max": 0.25, "latency_median_ms_max": 50.0},
             "met": {"sim_cpu": rt["sim_cpu"] is not None and rt["sim_cpu"] <= 0.25,

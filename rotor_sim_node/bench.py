@@ -22,7 +22,7 @@ from .model.config import CASES, RotorConfig, preset
 from .model.newmark import make_integrator
 from .model.simulate import run
 
-__all__ = ["bench", "format_report", "contact_windows"]
+__all__ = ["bench", "format_report", "contact_windows", "cpu_name"]
 
 _CHANNELS = ("lateral_y_m", "lateral_z_m", "torsional_rad")
 
@@ -39,7 +39,8 @@ def _one_core() -> None:
         pass
 
 
-def _cpu_name() -> str:
+def cpu_name() -> str:
+    """The processor model from /proc/cpuinfo (else what platform knows)."""
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as fh:
             for line in fh:
@@ -129,7 +130,7 @@ def _child(mode: str) -> float:
 def bench(cases=CASES, cfg: RotorConfig | None = None, repeats: int = 40, memory: bool = True) -> dict:
     """Measure; returns a JSON-ready dict (see module docstring)."""
     _one_core()
-    report = {"machine": {"cpu": _cpu_name(), "python": platform.python_version(),
+    report = {"machine": {"cpu": cpu_name(), "python": platform.python_version(),
                           "cores_used": 1, "cpu_count": os.cpu_count()},
               "cases": {}}
     for case in cases:

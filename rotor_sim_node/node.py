@@ -49,8 +49,8 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
-from msgs_util.packing import (GROUND_TRUTH_TOPIC, VIBRATION_TOPIC, chunk_to_cdr, ground_truth_chunk,
-                               vibration_chunk)
+from msgs_util.packing import GROUND_TRUTH_TOPIC, VIBRATION_TOPIC, chunk_to_cdr
+from rotor_sim_node.chunks import stream_to_chunks
 from rotor_sim_node.model.config import ConfigError, RotorConfig, preset
 from rotor_sim_node.ros_params import MODELS, RUNTIME, all_specs, config_from_params, descriptor, node_specs
 
@@ -265,14 +265,7 @@ class RotorSimNode(Node):
         t = time.monotonic()
         out = self.stream.next(n)
         self.busy_s += time.monotonic() - t
-        first, t0, fs = int(out["sample_index"][0]), float(out["time_s"][0]), self.fs
-        zeros = out["lateral_y_m"] * 0.0
-        vib = vibration_chunk(fs, first, t0, shaft_angle=out["shaft_angle_deg"], lateral_y=out["lateral_y_m"],
-                              lateral_z=out["lateral_z_m"], torsional=out["torsional_rad"])
-        truth = ground_truth_chunk(fs, first, t0, contact=out["contact"],
-                                   crack_open_fraction=out["crack_open_fraction"],
-                                   penetration=out.get("penetration_m", zeros),
-                                   normal_force=out.get("normal_force_n", zeros))
+        vib, truth = stream_to_chunks(out, self.fs)
         self.pub_vib.publish(chunk_to_cdr(vib))
         self.pub_truth.publish(chunk_to_cdr(truth))
         if self.pub_clock is not None:

@@ -61,8 +61,8 @@ def make_bag(case: str, path, *, windows: int = WINDOWS, chunk_samples: int = CH
              compression: str = COMPRESSION) -> dict:
     """Simulate ``windows`` x 4 revolutions of ``case`` and record them to ``path``; return a summary."""
     from msgs_util.mcap_io import McapRecorder, qos_profile_yaml
-    from msgs_util.packing import (GROUND_TRUTH_TOPIC, MSG_TYPE, VIBRATION_TOPIC, chunk_to_cdr,
-                                   ground_truth_chunk, vibration_chunk)
+    from msgs_util.packing import GROUND_TRUTH_TOPIC, MSG_TYPE, VIBRATION_TOPIC, chunk_to_cdr
+    from rotor_sim_node.chunks import stream_to_chunks
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import Stream
 
@@ -84,14 +84,8 @@ def make_bag(case: str, path, *, windows: int = WINDOWS, chunk_samples: int = CH
         while done < n_total:
             n = min(chunk_samples, n_total - done)
             out = stream.next(n)                      # the node's _publish_chunk, message for message
-            first, t0 = int(out["sample_index"][0]), float(out["time_s"][0])
-            zeros = out["lateral_y_m"] * 0.0
-            vib = vibration_chunk(fs, first, t0, shaft_angle=out["shaft_angle_deg"], lateral_y=out["lateral_y_m"],
-                                  lateral_z=out["lateral_z_m"], torsional=out["torsional_rad"])
-            truth = ground_truth_chunk(fs, first, t0, contact=out["contact"],
-                                       crack_open_fraction=out["crack_open_fraction"],
-                                       penetration=out.get("penetration_m", zeros),
-                                       normal_force=out.get("normal_force_n", zeros))
+            vib, truth = stream_to_chunks(out, fs)
+            t0 = vib.t0
             log_ns = BASE_NS + int(round((t0 + n / fs) * 1e9))
             rec.add_raw(VIBRATION_TOPIC, MSG_TYPE, chunk_to_cdr(vib), log_ns)
             rec.add_raw(GROUND_TRUTH_TOPIC, MSG_TYPE, chunk_to_cdr(truth), log_ns)

@@ -4,7 +4,6 @@ Reference figures: spec rotor-model.md §5 (independent code: open-crack natural
 frequencies of the paper rotor) and the paper's qualitative findings (1X, 2X, 3X
 laterally; torsion excited through the crack's coupling with 1X and 2X dominant).
 """
-import math
 
 import numpy as np
 import pytest

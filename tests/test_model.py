@@ -10,10 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from rotor_sim_node.model.assembly import TX, V, W, assemble
+from rotor_sim_node.model.assembly import V, W, assemble
 from rotor_sim_node.model.beam import element_matrices, section
 from rotor_sim_node.model.config import ConfigError, RotorConfig, preset
-from rotor_sim_node.model.modal import modes, natural_frequencies
+from rotor_sim_node.model.modal import natural_frequencies
 from rotor_sim_node.model.newmark import FullIntegrator, ReducedIntegrator, SimulationDiverged
 from rotor_sim_node.model.simulate import Stream, run
 

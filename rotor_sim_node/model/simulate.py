@@ -156,6 +156,8 @@ class Stream:
             "torsional_rad": out[:, 2].copy(),
             "contact": out[:, 3] > 0.5,
             "crack_open_fraction": out[:, 6].copy(),
+            "penetration_m": out[:, 4].copy(),
+            "normal_force_n": out[:, 5].copy(),
         }
         self.sample_index += n
         self._t_out += n * per
