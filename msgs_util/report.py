@@ -63,7 +63,7 @@ def format_info(info: dict) -> str:
         if "error" in s:
             out.append(f"  not in the rotor_hht wire format: {s['error']}")
             continue
-        out.append(f"  fs {s['fs']!r} Hz, {s['samples']} samples in {s['chunks']} chunks "
+        out.append(f"  fs {s['fs']:.10g} Hz, {s['samples']} samples in {s['chunks']} chunks "
                    f"(index {s['first_index']}..{s['last_index']}, {s['duration_s']:.3f} s of data)")
         out.append(f"  channels: {', '.join(s['channels'])}")
         if s["ok"]:
