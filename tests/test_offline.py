@@ -14,17 +14,14 @@ from hht_monitor_node.offline import (DIAGNOSTICS_TOPIC, FAULT_TOPIC, HHS_TOPIC,
 from hht_monitor_node.pipeline import MonitorPipeline, arrays_to_chunks, run_arrays
 from msgs_util.mcap_io import McapRecorder, read_messages
 from msgs_util.packing import MSG_TYPE, VIBRATION_TOPIC, chunk_to_cdr
+from _sim import simulate_arrays
 
 REVS = 16          # four windows
 T0_NS = 1_767_225_600 * 10**9
 
 
 def _sim(case: str, revolutions: int = REVS):
-    from rotor_sim_node.model.config import preset
-    from rotor_sim_node.model.simulate import run
-    cfg = preset("paper", case).replace(**{"integration.model": "reduced", "integration.warmup_revolutions": 20.0})
-    r = run(cfg, revolutions=revolutions, model="reduced")
-    return r.arrays(), r.sample_rate_hz
+    return simulate_arrays(case, revolutions)
 
 
 @pytest.fixture(scope="module")

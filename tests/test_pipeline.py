@@ -7,16 +7,13 @@ import pytest
 from hht_monitor_node.features import FEATURE_KEYS, PAPER_TORSIONAL_HZ
 from hht_monitor_node.pipeline import MonitorPipeline, WindowResult, arrays_to_chunks, run_arrays
 from msgs_util.packing import Chunk, pack_chunk, vibration_chunk
+from _sim import simulate_arrays
 
 REVS = 16          # four windows
 
 
 def _sim(case: str, revolutions: int = REVS):
-    from rotor_sim_node.model.config import preset
-    from rotor_sim_node.model.simulate import run
-    cfg = preset("paper", case).replace(**{"integration.model": "reduced", "integration.warmup_revolutions": 20.0})
-    r = run(cfg, revolutions=revolutions, model="reduced")
-    return r.arrays(), r.sample_rate_hz
+    return simulate_arrays(case, revolutions)
 
 
 @pytest.fixture(scope="module")
