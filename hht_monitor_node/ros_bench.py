@@ -42,38 +42,15 @@ __all__ = ["register", "bench", "format_report", "ensure_netns", "LiveRun", "pro
 FAULT_STATUS = "hht_monitor: rotor fault"
 STREAM_STATUS = "hht_monitor: input stream"
 _CLK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
-_MARK = "ROTOR_HHT_NETNS"
 
 
 # --------------------------------------------------------------------------- namespace, /proc
 
 def ensure_netns(argv: list[str]) -> int | None:
-    """None when this process is inside a private network namespace (only ``lo``); else re-execute
-    ``argv`` (the full command) inside a new one with a private ROS domain. Returns an exit code only
-    on failure."""
-    from rotor_sim_node.ros_cli import allocate_domain_id, in_private_netns, netns_argv, netns_problem, ros_env
-
-    if in_private_netns():
-        os.environ.pop(_MARK, None)
-        if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") != "LOCALHOST" or "ROS_DOMAIN_ID" not in os.environ:
-            os.environ.update(ros_env(domain_id=int(os.environ.get("ROS_DOMAIN_ID") or allocate_domain_id())))
-        return None
-    if os.environ.get(_MARK):
-        print("error: re-executed under unshare -n but still sees interfaces other than lo; refusing to start "
-              "ROS 2", file=sys.stderr)
-        return 2
-    problem = netns_problem()
-    if problem:
-        print(f"error: cannot make a private network namespace ({problem}); ROS 2 is only started inside one",
-              file=sys.stderr)
-        return 2
-    env = ros_env(domain_id=allocate_domain_id())
-    env[_MARK] = "1"
-    full = netns_argv(argv)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os.execvpe(full[0], full, env)
-    return 2  # not reached
+    """None inside a private network namespace; else re-execute ``argv`` in one
+    (:func:`rotor_sim_node.ros_cli.ensure_netns`)."""
+    from rotor_sim_node.ros_cli import ensure_netns as _ensure
+    return _ensure(argv)
 
 
 def proc_cpu_s(pid: int) -> float | None:

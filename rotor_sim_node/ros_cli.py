@@ -37,7 +37,7 @@ import time
 from pathlib import Path
 
 __all__ = [
-    "register", "in_private_netns", "netns_argv", "netns_problem", "ros_env", "allocate_domain_id",
+    "register", "ensure_netns", "in_private_netns", "netns_argv", "netns_problem", "ros_env", "allocate_domain_id",
     "release_domain_id", "DEFAULT_RECORD_TOPICS", "FAULT_TOPIC",
 ]
 
@@ -121,13 +121,15 @@ def ros_env(base: dict | None = None, domain_id: int | None = None) -> dict:
     return env
 
 
-def _ensure_netns(argv_after_cli: list[str]) -> int | None:
-    """Return None when already inside a private namespace; else run ourselves in one.
+def ensure_netns(argv: list[str]) -> int | None:
+    """Return None when already inside a private namespace; else re-execute ``argv`` in one.
 
-    The command is re-executed in place (``os.execvpe``), so signals sent to this
-    process reach the namespaced one. Returns an exit code only on failure.
+    ``argv`` is the full command. It is re-executed in place (``os.execvpe``), so signals
+    sent to this process reach the namespaced one, with a private ``ROS_DOMAIN_ID`` and
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``. Returns an exit code only on failure.
     """
     if in_private_netns():
+        os.environ.pop(_NETNS_MARK, None)
         if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") != "LOCALHOST" or "ROS_DOMAIN_ID" not in os.environ:
             os.environ.update(ros_env(domain_id=int(os.environ.get("ROS_DOMAIN_ID") or allocate_domain_id())))
         return None
@@ -142,11 +144,16 @@ def _ensure_netns(argv_after_cli: list[str]) -> int | None:
         return 2
     env = ros_env(domain_id=allocate_domain_id())
     env[_NETNS_MARK] = "1"
-    argv = netns_argv([sys.executable, "-m", "rotor_sim_node.cli", *argv_after_cli])
+    full = netns_argv(argv)
     sys.stdout.flush()
     sys.stderr.flush()
-    os.execvpe(argv[0], argv, env)
+    os.execvpe(full[0], full, env)
     return 2  # not reached
+
+
+def _ensure_netns(argv_after_cli: list[str]) -> int | None:
+    """:func:`ensure_netns` for a ``rotor-hht`` subcommand."""
+    return ensure_netns([sys.executable, "-m", "rotor_sim_node.cli", *argv_after_cli])
 
 
 def _pending_loop_guard() -> None:
