@@ -75,6 +75,7 @@ setup(
         "scipy>=1.11",
         "numba>=0.59",
         "EMD-signal>=1.6",
+        "emd>=0.8",
         "matplotlib>=3.8",
         "PyYAML>=6.0",
         "tqdm>=4.66",

@@ -94,7 +94,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
         counts[r.decision] = counts.get(r.decision, 0) + 1
     majority = max(counts, key=lambda k: counts[k]) if counts else None
     discarded = [{"window": e.window, "first_index": e.first_index, "samples": e.count,
-                  "reason": e.detail.rsplit(": ", 1)[-1]}
+                  "reason": e.detail.split("discarded: ", 1)[-1]}
                  for e in pipe.events if e.kind == "window_discarded"]
     report = {
         "source": src.name, "path": str(src), "topic": topic,
@@ -118,6 +118,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
     if summary or figures:
         from .analysis import window_summary
         from .hht import hht
+        from .hht.emd import resolve_options
         opts = dict(hht_options or {})
         n_fig = len(run.results) if figure_windows is None else max(0, int(figure_windows))
         for k, (r, arrays) in enumerate(zip(run.results, run.samples)):
@@ -128,7 +129,9 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
             for c in _SUMMARY_CHANNELS:
                 if not (summary or want_fig):
                     break
-                h = hht(arrays[c], r.fs, **opts)
+                if c not in arrays:
+                    continue
+                h = hht(arrays[c], r.fs, **resolve_options(opts, r.fs, r.f_rot))
                 if summary:
                     s = window_summary(arrays[c], r.fs, r.f_rot, result=h)
                     s.pop("decision", None)
@@ -142,7 +145,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
                                       title=f"{src.name}: {label} response, window {r.index} "
                                             f"(decision {r.decision})")
                     report["figures"].append(str(fp))
-            if want_fig and k == 0:
+            if want_fig and k == 0 and "lateral_z_m" in arrays:
                 from .figures import orbit_figure
                 fp = out / f"{src.stem}_w{r.index}_orbit.png"
                 orbit_figure(arrays["lateral_y_m"], arrays["lateral_z_m"], fp,
@@ -223,6 +226,8 @@ def load_mcap(path) -> tuple[dict, float, float]:
     for role, name in _ANALYSIS_NAMES.items():
         wire = DEFAULT_CHANNELS[role]
         if wire not in d:
+            if role in ("lateral_z", "torsional"):
+                continue                     # optional: a plant may not measure it
             raise ValueError(f"{path}: /rotor/vibration has no channel {wire!r}")
         a = np.full(n, np.nan)
         a[pos] = d[wire]

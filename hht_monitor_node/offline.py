@@ -83,9 +83,15 @@ class _SampleBuffer:
     def window(self, a: int, b: int, channels: dict) -> dict | None:
         """Arrays (analysis names) of samples a..b (first copy of each index), None if incomplete."""
         n = b - a + 1
-        out = np.full((n, len(_ANALYSIS_NAMES)), np.nan)
+        roles = None
+        for c in self.chunks:
+            if max(a, c.first_index) < min(b + 1, c.end_index):
+                roles = [r for r in _ANALYSIS_NAMES if channels.get(r) is not None and channels[r] in c.channels]
+                break
+        if roles is None:
+            return None
+        out = np.full((n, len(roles)), np.nan)
         have = np.zeros(n, dtype=bool)
-        roles = list(_ANALYSIS_NAMES)
         for c in self.chunks:
             lo, hi = max(a, c.first_index), min(b + 1, c.end_index)
             if lo >= hi:
@@ -193,17 +199,20 @@ def _inputs_digest(args: tuple, kwargs: dict) -> bytes:
 def _pack_inputs(args: tuple, kwargs: dict) -> tuple:
     """The window's inputs for a worker: the three channels as one (n, 3) C-contiguous array, as
     the pipeline holds them (so the worker sees the same memory layout: strided column views)."""
-    sig = np.stack([np.asarray(a) for a in args[:3]], axis=1)
-    return sig, args[3:], kwargs
+    present = tuple(a is not None for a in args[:3])
+    sig = np.stack([np.asarray(a) for a in args[:3] if a is not None], axis=1)
+    return sig, present, args[3:], kwargs
 
 
-def _window_features(sig, args: tuple, kwargs: dict):
+def _window_features(sig, present: tuple, args: tuple, kwargs: dict):
     """Worker: compute_features of one window; ``(ok, result or the ValueError, seconds)``; of the
     HHTs only ``lateral_y`` is returned (the pipeline uses its spectrum)."""
     from .features import compute_features
     t = time.perf_counter()
     try:
-        feats, hhts = compute_features(sig[:, 0], sig[:, 1], sig[:, 2], *args, **kwargs)
+        cols = iter(range(sig.shape[1]))
+        chans = [sig[:, next(cols)] if p else None for p in present]
+        feats, hhts = compute_features(*chans, *args, **kwargs)
     except ValueError as exc:
         return False, exc, time.perf_counter() - t
     return True, (feats, {"lateral_y": hhts["lateral_y"]}), time.perf_counter() - t

@@ -14,9 +14,9 @@ Arguments (the same as ``rotor-hht run --case --namespace --rotor-id --record --
   vibration and ground-truth streams; '' = no recording.
 * ``real_time_factor``: simulated seconds per wall second (0 = as fast as the monitor takes).
 * ``use_sim_time``: the simulator publishes ``/clock`` and the monitor uses it.
-* ``torsional_hz``: the monitor's torsional natural frequency; 0 = estimated per window (the
-  node's default; ``rotor-hht run`` gives the simulated rotor's modal value, 95.35 Hz for the
-  paper rotor).
+* ``torsional_hz``: the monitor's torsional natural frequency from your own modal analysis;
+  0 = estimated from the data of each window (the node's default, also under ``rotor-hht run``:
+  the monitor is given nothing from the simulator).
 """
 from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression

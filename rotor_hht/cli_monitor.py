@@ -5,11 +5,13 @@
     rotor-hht analyze FILE.npz --out-dir DIR [--json]  # windows of four revolutions, HHT + FFT orders
     rotor-hht analyze FILE.mcap --out-dir DIR [--json] # the monitor pipeline offline (hht_monitor_node.offline)
     rotor-hht bench-hht [--json]                       # median HHT time of one window, one core
-    rotor-hht evaluate [--json] [--n-cases N] [--seed S]   # labelled sweep: confusion matrix of the detector
 
 ``--out-dir`` names a folder (``--out`` still works, with a deprecation warning); the
 simulator's ``--out`` names a file. ``analyze --config`` reads the monitor's parameters
-(:mod:`rotor_hht.monitor_config`).
+(:mod:`rotor_hht.monitor_config`). The torsional natural frequency is estimated from the
+data for every file type, as the monitor node does, unless ``--torsional-hz`` (or the
+``--config`` file's ``torsional_hz``) gives one. The detector evaluation (``rotor-hht
+evaluate``) lives in :mod:`rotor_hht.cli_evaluate`.
 """
 from __future__ import annotations
 
@@ -19,7 +21,6 @@ from pathlib import Path
 
 from hht_monitor_node.analyze_mcap import analyze_mcap, format_report
 from rotor_hht.cli_checks import MAX_REPEATS, deprecated_alias, input_file, int_arg, output_dir, positive_float_arg, read_config
-from rotor_hht.cli_engine import add_engine_arguments, engine_kwargs
 
 __all__ = ["register", "PAPER_FIGURES", "CASE_TITLES"]
 
@@ -63,11 +64,16 @@ def register(subparsers) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--revolutions", type=int_arg(1, 1000), default=None, metavar="N",
                    help="revolutions per window, 1 to 1000 (default 4)")
+    p.add_argument("--sift", choices=("emd", "mask"), default="emd",
+                   help="decomposition of the per-window IMF summary and figures: emd (default, the monitor's) or "
+                        "mask (masked sifting with masks at fixed shaft orders: the same IMFs window after window, "
+                        "~5x slower; docs/hht.md); the decisions always use the monitor's")
     p.add_argument("--torsional-hz", type=positive_float_arg(unit=" Hz"), default=None, metavar="HZ",
-                   help="torsional natural frequency for the detector (default: .npz the paper rotor's 95.35 Hz; "
-                        ".mcap the monitor node's default, estimated per window)")
+                   help="torsional natural frequency from your own modal analysis (default, for every file type "
+                        "and as the monitor node: estimated from the data of each window)")
     p.add_argument("--estimate-tn", action="store_true",
-                   help="estimate the torsional natural frequency from each window instead")
+                   help="estimate the torsional natural frequency from each window even when --config gives one "
+                        "(the default without --config)")
     g = p.add_argument_group("MCAP recordings (hht_monitor_node.offline: the live monitor's pipeline)")
     g.add_argument("--figure-windows", type=int_arg(0, None, extra=(-1,)), default=1, metavar="N",
                    help="four-panel figures of the first N analysed windows (default 1; -1: all)")
@@ -93,25 +99,6 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=_cmd_bench)
 
-    from rotor_hht.studies.evaluate import DEFAULT_CASES, DEFAULT_SEED
-    p = subparsers.add_parser("evaluate", help="score the fault detector on a seeded, labelled simulated sweep",
-                              description="Simulate a deterministic sweep of cases (speed, crack depth, clearance, "
-                                          "unbalance, noise; reduced model), classify each window and print the "
-                                          "confusion matrix, the balanced accuracy and the four paper cases.")
-    p.add_argument("--n-cases", type=int, default=DEFAULT_CASES, metavar="N", dest="n_cases",
-                   help=f"number of simulated cases, >= 1 (default {DEFAULT_CASES})")
-    deprecated_alias(p, "--cases", "--n-cases", "n_cases", type=int)
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED, metavar="S", help=f"sweep seed (default {DEFAULT_SEED})")
-    p.add_argument("--windows", type=int_arg(1, 100), default=2, metavar="K",
-                   help="four-revolution windows per case, 1 to 100 (default 2)")
-    add_engine_arguments(p, default_workers=2, batch_help="cases per engine task (default: about four tasks "
-                                                          "per worker)")
-    p.add_argument("--estimate-tn", action="store_true",
-                   help="estimate the torsional natural frequency from each window instead of the configured one")
-    p.add_argument("--no-paper", action="store_true", help="skip the four paper cases")
-    p.add_argument("--cases-detail", action="store_true", help="with --json: include every case")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.set_defaults(func=_cmd_evaluate)
 
 
 def _error(msg: str) -> int:
@@ -210,21 +197,21 @@ def _monitor_settings(args):
 
 def _cmd_analyze(args) -> int:
     from hht_monitor_node.analysis import analyze_arrays, load_recording
-    from hht_monitor_node.features import PAPER_TORSIONAL_HZ
+    from hht_monitor_node.hht.emd import resolve_options
     src = Path(args.file)
     is_mcap = src.suffix.lower() == ".mcap" or src.is_dir()
     input_file(src, "FILE", allow_dir=is_mcap)
     output_dir(args.out_dir, "--out-dir")
-    revolutions, tn, tn_given, det = _monitor_settings(args)
-    if is_mcap:
-        return cmd_analyze_mcap(args, revolutions, None if args.estimate_tn else tn, det)
+    revolutions, tn, _tn_given, det = _monitor_settings(args)
     if args.estimate_tn:
-        tn = None
-    elif not tn_given:
-        tn = PAPER_TORSIONAL_HZ
+        tn = None                                # estimated from the data, as the node does
+    if is_mcap:
+        return cmd_analyze_mcap(args, revolutions, tn, det)
     arrays, fs, f_rot = load_recording(args.file)
+    opts = resolve_options({"method": "mask"} if args.sift == "mask" else None, fs, f_rot)
     report = analyze_arrays(arrays, fs, f_rot, args.out_dir, revolutions=revolutions,
-                            figures=not args.no_figures, source=src.name, torsional_hz=tn, detector_config=det)
+                            figures=not args.no_figures, source=src.name, torsional_hz=tn, detector_config=det,
+                            hht_options=opts)
     for w in report.get("warnings", []):
         print(f"rotor-hht analyze: warning: {w}", file=sys.stderr)
     report = _clean_json(report)
@@ -236,7 +223,11 @@ def _cmd_analyze(args) -> int:
                 orders = " ".join(p["label"] for p in w["fft_orders"])
                 imfs = ", ".join(f"IMF{m['imf']} {m['mean_if_hz']} Hz {100 * (m['energy_share'] or 0):.0f}%"
                                  for m in w["imfs"])
-                print(f"{c} window {w['index']}: orders [{orders}]  {imfs}  decision {w['decision']}")
+                why = f" ({w['reason']})" if w.get("decision") is None and w.get("reason") else ""
+                print(f"{c} window {w['index']}: orders [{orders}]  {imfs}  decision {w['decision']}{why}")
+        notes = {d.get("note") for d in report.get("decisions", []) if d and d.get("note")}
+        for n in sorted(notes):
+            print(f"note: {n}")
         print(f"wrote {Path(args.out_dir) / 'analysis.json'}")
     return 0
 
@@ -257,29 +248,6 @@ def _cmd_bench(args) -> int:
     return 0
 
 
-def _cmd_evaluate(args) -> int:
-    from tqdm import tqdm
-
-    from rotor_hht.studies.evaluate import evaluate, format_report
-    bar = tqdm(unit="case", desc="evaluate", disable=args.json, file=sys.stderr, mininterval=0.5)
-
-    def progress(done, total):
-        bar.total = total
-        bar.update(done - bar.n)
-
-    try:
-        rep = evaluate(args.n_cases, args.seed, windows=args.windows, **engine_kwargs(args),
-                       paper=not args.no_paper, tn_mode="estimate" if args.estimate_tn else "config",
-                       progress=progress)
-    except ValueError as exc:
-        return _error(str(exc))
-    finally:
-        bar.close()
-    if args.json:
-        print(json.dumps(_clean_json(rep.as_dict(with_cases=args.cases_detail)), indent=1))
-    else:
-        print(format_report(rep))
-    return 0
 # --------------------------------------------------------------------------- CLI (rotor-hht analyze FILE.mcap)
 
 def cmd_analyze_mcap(args, revolutions: int = 4, torsional_hz: float | None = None, detector_config=None) -> int:
@@ -291,7 +259,8 @@ def cmd_analyze_mcap(args, revolutions: int = 4, torsional_hz: float | None = No
     rep = analyze_mcap(args.file, args.out_dir, figures=not args.no_figures, figure_windows=fw,
                        summary=not args.no_summary, hhs=not args.no_hhs, revolutions=revolutions,
                        torsional_hz=torsional_hz, detector_config=detector_config,
-                       workers=getattr(args, "workers", 2), topic=getattr(args, "topic", "rotor/vibration"))
+                       workers=getattr(args, "workers", 2), topic=getattr(args, "topic", "rotor/vibration"),
+                       hht_options={"method": "mask"} if getattr(args, "sift", "emd") == "mask" else None)
     if args.json:
         print(json.dumps(rep, indent=1))
     else:

@@ -255,23 +255,6 @@ def _cmd_play(args) -> int:
 
 # --------------------------------------------------------------------------- run
 
-def _torsional_hz(args) -> float:
-    """The monitor's torsional natural frequency, from the simulated rotor's own modal analysis.
-
-    The detector can also estimate it from the data (``torsional_hz:=0``), but the configured
-    value separates crack from rub more reliably (docs/detector.md).
-    """
-    from rotor_sim_node.model.config import preset
-    from rotor_sim_node.model.modal import natural_frequencies
-    from rotor_sim_node.params import config_from_params, flatten
-    cfg = preset("paper", args.case or "healthy")
-    if args.params_file:
-        from rotor_hht.launch_checks import params_from_file
-        model = {k: v for k, v in params_from_file(args.params_file).items() if k in flatten(cfg)}
-        cfg = config_from_params({**flatten(cfg), **model})        # checked by check_params_file
-    return float(natural_frequencies(cfg)["torsional"][0])
-
-
 def _node_cmd(module: str, *ros_args: str) -> list[str]:
     return [sys.executable, "-m", module, "--ros-args", *ros_args]
 
@@ -346,9 +329,9 @@ def _cmd_run(args) -> int:
     common = ["-r", f"__ns:={ns}"] if ns != "/" else []
     if args.rotor_id:
         common += ["-p", f"rotor_id:={args.rotor_id}"]
+    # the monitor gets nothing from the simulator: it estimates the torsional natural frequency itself
     monitor_cmd = shlex.split(os.environ.get("ROTOR_HHT_MONITOR_CMD", "")) or _node_cmd(
-        "hht_monitor_node.node", "-p", f"torsional_hz:={_torsional_hz(args)!r}", *common,
-        *(["-p", "use_sim_time:=true"] if args.use_sim_time else []))
+        "hht_monitor_node.node", *common, *(["-p", "use_sim_time:=true"] if args.use_sim_time else []))
     have_monitor = not args.no_monitor and (
         "ROTOR_HHT_MONITOR_CMD" in os.environ or importlib.util.find_spec("hht_monitor_node.node") is not None)
     if not args.no_monitor and not have_monitor:

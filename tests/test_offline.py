@@ -9,7 +9,6 @@ import pytest
 from _sim import simulate_arrays
 
 from hht_monitor_node.analyze_mcap import analyze_mcap, load_mcap
-from hht_monitor_node.features import PAPER_TORSIONAL_HZ
 from hht_monitor_node.messages import STREAM_STATUS_NAME
 from hht_monitor_node.offline import results_path, run_mcap
 from hht_monitor_node.pipeline import MonitorPipeline, arrays_to_chunks, run_arrays
@@ -33,6 +32,7 @@ RESULT_TYPES = {resolve(t): v for t, v in RESULT_TYPES.items()}
 from rotor_hht.benchmarks.offline_bench import bench_offline
 
 REVS = 16          # four windows
+PAPER_TORSIONAL_HZ = 95.35      # a torsional natural frequency a user gives (the modal value of this rotor)
 T0_NS = 1_767_225_600 * 10**9
 
 
