@@ -103,6 +103,8 @@ setup(
         (f"share/{NAME}/foxglove", _rel("foxglove/*.json")),
         (f"lib/{NAME}", EXECUTABLES),
     ],
+    # the monitor's fitted score models (data read by hht_monitor_node.score_model)
+    package_data={"hht_monitor_node": ["score_model.json"]},
     zip_safe=False,
     cmdclass={"install_data": install_data},
 )

@@ -117,8 +117,12 @@ class HhtMonitorNode(Node):
         self.db_range = float(p["image_dynamic_range_db"])
         self.figure_period_s = float(p["hhs_figure_period_s"])
         self._last_figure = -math.inf
+        mode = str(p["channel_mode"])
+        if mode not in P.CHANNEL_MODES:
+            raise ValueError(f"channel_mode = {mode!r} is invalid: allowed one of {', '.join(P.CHANNEL_MODES)}")
         self.pipe = MonitorPipeline(det, revolutions=int(p["revolutions"]),
                                     torsional_hz=float(p["torsional_hz"]) or None,
+                                    channels=P.CHANNEL_MODES[mode] or None,
                                     hhs_max_order=float(p["hhs_max_order"]), hhs_n_freq=int(p["hhs_n_freq"]),
                                     hhs_time_bin=int(p["hhs_time_bin"]),
                                     zone_limits=limits_from_params({n: v for n, v in p.items()
@@ -181,7 +185,8 @@ class HhtMonitorNode(Node):
         self.create_timer(_TICK_S, self._on_timer)
         self.get_logger().info(
             f"monitoring {self.vib_topic} as {self.hardware_id}: windows of {self.pipe.revolutions} revolutions, torsional "
-            f"{'estimated' if self.pipe.torsional_hz is None else f'{self.pipe.torsional_hz:g} Hz'}"
+            f"natural frequency {'estimated from the data' if self.pipe.torsional_hz is None else f'{self.pipe.torsional_hz:g} Hz'}"
+            f", channels {mode}"
             + (f", recording to {self.record_path}" if self.recorder else ""))
 
     # ------------------------------------------------------------------ parameters

@@ -150,10 +150,12 @@ def order_spectrum(channels, theta, n_rev: int, max_order: float, phasor_rows=No
     orders = np.arange(1, n_bins + 1) / float(n_rev)
     if isinstance(phasor_rows, OrderBasis) and phasor_rows.n_bins >= n_bins:
         basis = phasor_rows
-        coef = (lambda x: basis.coefficients(x)[:n_bins])
+        def coef(x):
+            return (basis.coefficients(x)[:n_bins])
     else:
         E = phasors(theta, n_bins, n_rev) if phasor_rows is None else phasor_rows[:n_bins]
-        coef = (lambda x: (2.0 / x.size) * (E @ (x - x.mean())))
+        def coef(x):
+            return ((2.0 / x.size) * (E @ (x - x.mean())))
     var = 0.0
     p = np.zeros(orders.size)
     for c in chans:

@@ -1,59 +1,88 @@
 """Parameters of ``hht_monitor_node``: one :class:`~msgs_util.param_spec.ParamSpec` each (no ROS here).
 
-The node's own parameters, then ``detector.*``: every field of
-:class:`~hht_monitor_node.detector.DetectorConfig` (a Rule gives ``.threshold`` and ``.width``)
+The node's own parameters, then ``detector.*``: the decision settings of
+:class:`~hht_monitor_node.detector.DetectorConfig` (validity, torsional-channel use, decide and the
+hysteresis enter / leave / confirm; the score models are data, :mod:`hht_monitor_node.score_model`)
 and ``detector.features.*`` every field of :class:`~hht_monitor_node.features.FeatureConfig`.
 """
 from __future__ import annotations
 
 from dataclasses import fields
 
-from hht_monitor_node.detector import DetectorConfig, Rule
+from hht_monitor_node.detector import DetectorConfig
 from hht_monitor_node.features import FeatureConfig
 from hht_monitor_node.zones import zone_param_specs
 from msgs_util.param_spec import INF, ParamSpec
 
-__all__ = ["ParamSpec", "param_specs", "detector_config_from", "params_yaml", "SPECS", "DOUBLES", "DOUBLE_ARRAYS",
+__all__ = ["ParamSpec", "CHANNEL_MODES", "param_specs", "detector_config_from", "params_yaml", "SPECS", "DOUBLES", "DOUBLE_ARRAYS",
            "DETECTOR"]
 
 
 #: FeatureConfig's accepted ranges, (lo, hi] (its __post_init__)
-_FEATURE_RANGES = {"tn_band": (0.0, 0.5), "mod_max_order": (0.5, 50.0), "burst_min_order": (1.0, 1000.0),
-                   "burst_max_order": (1.0, 1000.0), "burst_factor": (1.0, 1e6), "burst_min_level": (0.0, 1e6),
-                   "burst_smooth_deg": (0.0, 360.0), "burst_merge_deg": (0.0, 360.0), "if_bin_deg": (0.0, 180.0),
-                   "disc_radius_m": (0.0, 100.0)}
+_FEATURE_RANGES = {"tn_band": (0.0, 0.5), "max_order": (4.0, 1000.0), "mod_max_order": (0.5, 50.0),
+                   "burst_min_order": (1.0, 1000.0), "burst_max_order": (1.0, 1000.0), "burst_factor": (1.0, 1e6),
+                   "burst_min_level": (0.0, 1e6), "burst_smooth_deg": (0.0, 360.0), "burst_merge_deg": (0.0, 360.0),
+                   "if_bin_deg": (0.0, 180.0), "torsional_floor_rad": (0.0, 1.0)}
+_FEATURE_TEXT = {
+    "tn_band": "half-width of the HHT band around the torsional natural frequency, as a fraction of it",
+    "max_order": "highest order analysed (also at most 0.4 fs / f_rot)",
+    "mod_max_order": "highest modulating order searched (half orders 0.5X ... this)",
+    "burst_min_order": "lateral burst band: lowest order", "burst_max_order": "lateral burst band: highest order",
+    "burst_factor": "a burst: smoothed band energy above this x its median",
+    "burst_min_level": "a burst: smoothed band energy above this x the 1X energy",
+    "burst_smooth_deg": "smoothing of the burst-band energy [shaft degrees]",
+    "burst_merge_deg": "bursts closer than this are merged [shaft degrees]",
+    "if_bin_deg": "shaft-angle bin of the 1X instantaneous-frequency profile [deg]",
+    "torsional_floor_rad": "a torsional channel with an RMS below this is flat (lateral rules decide) [rad]"}
+#: DetectorConfig's decision settings: (description, range, open_lo); the score models are data
+#: (hht_monitor_node/score_model.json), not parameters
+_DECISION = {
+    "min_1x_share": ("no decision (invalid window, with the reason) below this share of the lateral variance "
+                     "at 1X: no rotor response (noise alone ~2/N)", (0.0, 1.0), False),
+    "min_torsional_share": ("a torsional channel votes when its synchronous lines above the noise floor hold "
+                            "at least this share of its variance; else 'lateral rules only'", (0.0, 1.0), False),
+    "decide": ("one window: a fault is present when its score >= this (also the first window after a reset)",
+               (0.0, 1.0), True),
+    "enter": ("hysteresis: a fault becomes active when its score is above this in `confirm` consecutive "
+              "windows (leave <= decide <= enter)", (0.0, 1.0), False),
+    "leave": ("hysteresis: an active fault becomes inactive when its score is below this in `confirm` "
+              "consecutive windows", (0.0, 1.0), False),
+    "confirm": ("hysteresis: consecutive windows beyond enter / leave that change a fault's state",
+                (1, 100), False),
+}
 
 
 def _detector_specs() -> list[ParamSpec]:
-    """``detector.*``: every field of :class:`DetectorConfig` (a Rule gives ``.threshold`` and ``.width``),
-    ``detector.features.*`` every field of :class:`FeatureConfig`; defaults from the dataclasses."""
+    """``detector.*``: the decision settings of :class:`DetectorConfig` (the score models are the packaged
+    ones, :mod:`hht_monitor_node.score_model`), ``detector.features.*`` every field of
+    :class:`FeatureConfig`; defaults from the dataclasses."""
     specs = []
     cfg = DetectorConfig()
     for f in fields(DetectorConfig):
         v = getattr(cfg, f.name)
-        if isinstance(v, Rule):
-            fault = f.name.split("_")[0]
-            specs.append(ParamSpec(f"detector.{f.name}.threshold", float(v.threshold),
-                                   f"{fault} rule on feature {v.feature}: threshold (evidence 0.5 there)",
-                                   (0.0, INF), False, open_lo=True, open_hi=True))
-            specs.append(ParamSpec(f"detector.{f.name}.width", float(v.width),
-                                   f"{fault} rule on feature {v.feature}: ramp width (evidence 0.9 at "
-                                   "threshold x width), > 1", (1.0, INF), False, open_lo=True, open_hi=True))
-        elif isinstance(v, FeatureConfig):
+        if f.name == "models":
+            continue
+        if isinstance(v, FeatureConfig):
             for g in fields(FeatureConfig):
                 w = getattr(v, g.name)
+                text = _FEATURE_TEXT.get(g.name, g.name) + " (FeatureConfig)"
                 if isinstance(w, tuple):
                     specs.append(ParamSpec(f"detector.features.{g.name}", [float(x) for x in w],
-                                           f"feature extraction: {g.name} (FeatureConfig)", None, False))
+                                           f"feature extraction: {text}", None, False))
                 else:
-                    specs.append(ParamSpec(f"detector.features.{g.name}", float(w),
-                                           f"feature extraction: {g.name} (FeatureConfig)",
+                    specs.append(ParamSpec(f"detector.features.{g.name}", float(w), f"feature extraction: {text}",
                                            _FEATURE_RANGES.get(g.name, (0.0, INF)), False, open_lo=True,
                                            open_hi=g.name not in _FEATURE_RANGES))
-        else:
-            specs.append(ParamSpec(f"detector.{f.name}", float(v), f"detector: {f.name} (DetectorConfig)",
-                                   (0.0, 1.0), False, open_lo=f.name == "decide"))
+            continue
+        text, rng, open_lo = _DECISION[f.name]
+        default = int(v) if isinstance(v, int) and not isinstance(v, bool) else float(v)
+        specs.append(ParamSpec(f"detector.{f.name}", default, f"detector: {text}", rng, False, open_lo=open_lo))
     return specs
+
+
+#: channel_mode -> the pipeline's channels (None: not used even when the stream has it)
+CHANNEL_MODES = {"auto": {}, "lateral": {"torsional": None}, "one_probe_torsional": {"lateral_z": None},
+                 "one_probe": {"lateral_z": None, "torsional": None}}
 
 
 def param_specs() -> list[ParamSpec]:
@@ -63,8 +92,13 @@ def param_specs() -> list[ParamSpec]:
                   "of its fault JSON; give the simulator of the same rotor the same value. '' = the node's "
                   "namespace without slashes (/r1 -> r1), or 'rotor' in the root namespace", None, False),
         ParamSpec("revolutions", 4, "Revolutions per analysis window (4 = the paper's 1440 samples)", (1, 1000)),
-        ParamSpec("torsional_hz", 0.0, "Torsional natural frequency [Hz]; 0 = estimate it per window",
+        ParamSpec("torsional_hz", 0.0, "Torsional natural frequency [Hz] from your own modal analysis; 0 = "
+                  "estimate it from the data of each window (default: nothing about the rotor is assumed)",
                   (0.0, 1e6)),
+        ParamSpec("channel_mode", "auto", "Which channels decide: auto = every channel the stream carries "
+                  "(one or two lateral probes, torsion where measured); lateral = ignore the torsional channel "
+                  "('torsional channel absent: lateral rules only'); one_probe_torsional = ignore lateral_z; "
+                  "one_probe = lateral_y alone", None, True, choices=tuple(CHANNEL_MODES)),
         ParamSpec("stale_timeout_s", 2.0, "Diagnostics go STALE after this long without data [s]",
                   (0.01, 86400.0), False),
         ParamSpec("event_hold_s", 5.0, "The input-stream status stays WARN this long after an anomaly [s]",
@@ -103,15 +137,16 @@ def detector_config_from(values: dict) -> DetectorConfig:
     for f in fields(DetectorConfig):
         v = getattr(base, f.name)
         p = f"detector.{f.name}"
-        if isinstance(v, Rule):
-            kw[f.name] = Rule(v.feature, float(values.get(p + ".threshold", v.threshold)),
-                              float(values.get(p + ".width", v.width)))
-        elif isinstance(v, FeatureConfig):
+        if isinstance(v, FeatureConfig):
             fk = {}
             for g in fields(FeatureConfig):
                 w = values.get(f"{p}.{g.name}", getattr(v, g.name))
                 fk[g.name] = tuple(float(x) for x in w) if isinstance(getattr(v, g.name), tuple) else float(w)
             kw[f.name] = FeatureConfig(**fk)
+        elif f.name == "models":
+            kw[f.name] = v
+        elif isinstance(v, int) and not isinstance(v, bool):
+            kw[f.name] = int(values.get(p, v))
         else:
             kw[f.name] = float(values.get(p, v))
     return DetectorConfig(**kw)

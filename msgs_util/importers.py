@@ -41,7 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .packing import MSG_TYPE, VIBRATION_TOPIC, Chunk, chunk_to_cdr
+from .cdr import chunk_to_cdr
+from .chunk import Chunk
+from .topics import MSG_TYPE, VIBRATION_TOPIC, resolve
 
 __all__ = ["LATERAL_UNITS", "TORSIONAL_UNITS", "ANGLE_UNITS", "ImportSpec", "Recording", "ImportError_", "read_csv",
            "read_wav", "read_recording", "keyphasor_angle", "write_mcap"]
@@ -316,10 +318,11 @@ def read_recording(path, spec: ImportSpec) -> Recording:
 
 
 def write_mcap(rec: Recording, path, *, chunk_samples: int = 90, base_ns: int = 0, compression: str = "zstd") -> dict:
-    """Write ``rec`` as ``/rotor/vibration`` chunks (the wire format of :mod:`msgs_util.packing`, the
+    """Write ``rec`` as ``/rotor/vibration`` chunks (the wire format of :mod:`msgs_util.chunk`, the
     simulator node's QoS metadata) to ``path``; ``log_time`` = ``base_ns`` + the time at which each
     chunk is complete. Returns a summary."""
-    from .mcap_io import McapRecorder, qos_profile_yaml
+    from .mcap_write import McapRecorder, qos_profile_yaml
+    topic = resolve(VIBRATION_TOPIC)               # as the simulator in the root namespace records it
     if isinstance(chunk_samples, bool) or not isinstance(chunk_samples, int) or chunk_samples < 1:
         _fail("chunk_samples", chunk_samples, "an integer >= 1")
     names = tuple(c for c in _WIRE if c in rec.channels)
@@ -329,11 +332,11 @@ def write_mcap(rec: Recording, path, *, chunk_samples: int = 90, base_ns: int = 
     p.parent.mkdir(parents=True, exist_ok=True)
     n_msgs = 0
     with McapRecorder(p, compression=compression, flush_every_s=None) as out:
-        out.register_topic(VIBRATION_TOPIC, MSG_TYPE, qos_profiles=qos_profile_yaml(depth=1000))
+        out.register_topic(topic, MSG_TYPE, qos_profiles=qos_profile_yaml(depth=1000))
         for s in range(0, rec.n, chunk_samples):
             e = min(rec.n, s + chunk_samples)
             ch = Chunk(names, units, rec.fs, s, rec.t0 + s / rec.fs, data[s:e], {"stream": "vibration"})
-            out.add_raw(VIBRATION_TOPIC, MSG_TYPE, chunk_to_cdr(ch), int(base_ns + round((rec.t0 + e / rec.fs) * 1e9)))
+            out.add_raw(topic, MSG_TYPE, chunk_to_cdr(ch), int(base_ns + round((rec.t0 + e / rec.fs) * 1e9)))
             n_msgs += 1
     return {"path": str(p), "messages": n_msgs, "samples": rec.n, "fs": rec.fs, "channels": list(names),
             "speed_hz": rec.speed_hz, "duration_s": rec.n / rec.fs, "dropped_samples": rec.dropped}

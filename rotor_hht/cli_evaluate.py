@@ -1,13 +1,15 @@
 """``rotor-hht`` subcommands of the detector evaluation: evaluate, tune-detector, evaluate-onset, imf-stability.
 
-    rotor-hht evaluate [--cases 1000] [--seed 2] [--workers W] [--scheduler ADDR] [--out DIR] [--figures DIR]
-    rotor-hht tune-detector [--cases 1000] [--seed 1] [--write hht_monitor_node/score_model.py]
-    rotor-hht evaluate-onset [--out DIR] [--hours H]
+    rotor-hht evaluate [--n-cases 1000] [--seed 2] [--workers W] [--scheduler ADDR] [--out-dir DIR] [--figures DIR]
+    rotor-hht tune-detector [--n-cases 600] [--seed 1] [--write hht_monitor_node/score_model.json]
+    rotor-hht evaluate-onset [--out-dir DIR] [--hours H]
     rotor-hht imf-stability [--windows 100]
 
-Every run goes through the shared task engine (:func:`rotor_hht.engine.run_batches`):
-``--workers 0`` serial in this process, default a local Dask cluster on 127.0.0.1 with
-one worker per core, ``--scheduler tcp://host:8786`` an existing cluster.
+Every run goes through the shared task engine (:func:`rotor_hht.engine.run_batches`) with the
+flags of ``rotor-hht sweep`` (:mod:`rotor_hht.cli_engine`): ``--workers 0`` serial in this
+process, default a local Dask cluster on 127.0.0.1 with one worker per core, ``--scheduler
+tcp://host:8786`` an existing cluster, ``--batch-size K`` cases per task. ``--cases`` and
+``--out`` are the deprecated spellings of ``--n-cases`` and ``--out-dir``.
 """
 from __future__ import annotations
 
@@ -15,18 +17,12 @@ import json
 import sys
 from pathlib import Path
 
+from rotor_hht.cli_checks import deprecated_alias
+from rotor_hht.cli_engine import add_engine_arguments, engine_kwargs
+
 __all__ = ["register"]
 
-
-def _engine_args(p) -> None:
-    g = p.add_argument_group("task engine (rotor_hht.engine)")
-    g.add_argument("--workers", type=int, default=None, metavar="W",
-                   help="worker processes of a local Dask cluster on 127.0.0.1 (default: one per core); 0: serial "
-                        "in this process")
-    g.add_argument("--scheduler", default=None, metavar="ADDR",
-                   help="an existing Dask scheduler (tcp://host:8786) instead of a local cluster")
-    g.add_argument("--batch-size", type=int, default=None, metavar="N", help="cases per task (default: ~4 tasks "
-                                                                               "per worker)")
+_BATCH_HELP = "cases per engine task (default: about four tasks per worker)"
 
 
 def _error(msg: str) -> int:
@@ -43,37 +39,44 @@ def _snrs(text: str) -> tuple:
 
 
 def register(subparsers) -> None:
-    from .studies.evaluate import DEFAULT_CASES, REPORT_SEED, TUNE_SEED
+    from .studies.evaluate import DEFAULT_CASES, REPORT_SEED, TUNE_CASES, TUNE_SEED
     p = subparsers.add_parser("evaluate", help="the detector on the labelled case space (default path, lateral-only)",
                               description="Simulate the labelled case space (rotors, speeds, cracks, clearances, "
                                           "unbalance; reduced model), feed every window at 40, 30 and 20 dB SNR "
                                           "through the monitor pipeline with its defaults and print the confusion "
                                           "matrices, balanced accuracy, recall and AUC; also lateral-only and the "
                                           "paper's four cases (design cases, reported apart).")
-    p.add_argument("--cases", type=int, default=DEFAULT_CASES, metavar="N", help=f"cases (default {DEFAULT_CASES})")
+    p.add_argument("--n-cases", type=int, default=DEFAULT_CASES, metavar="N", dest="cases",
+                   help=f"cases (default {DEFAULT_CASES})")
+    deprecated_alias(p, "--cases", "--n-cases", "cases", type=int)
     p.add_argument("--seed", type=int, default=REPORT_SEED, metavar="S",
                    help=f"space seed (default {REPORT_SEED}, the report seed; the models were tuned on {TUNE_SEED})")
     p.add_argument("--snr", default="40,30,20", metavar="DB,..", help="noise levels (default 40,30,20)")
-    p.add_argument("--out", default="out/evaluate", metavar="DIR",
+    p.add_argument("--out-dir", default="out/evaluate", metavar="DIR", dest="out",
                    help="records (cases_seed<S>.jsonl, resumable) and report.json go here (default out/evaluate)")
+    deprecated_alias(p, "--out", "--out-dir", "out")
     p.add_argument("--figures", default=None, metavar="DIR", help="also draw the ROC and accuracy-over-space figures")
     p.add_argument("--no-design", action="store_true", help="skip the paper's four cases")
     p.add_argument("--fresh", action="store_true", help="ignore records already in the output folder")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
-    _engine_args(p)
+    add_engine_arguments(p, batch_help=_BATCH_HELP)
     p.set_defaults(func=_cmd_evaluate)
 
     p = subparsers.add_parser("tune-detector", help="fit the detector's score models on the tuning seed",
                               description="Features of every window of the tuning seed's cases (no decision), "
                                           "then one logistic score per fault and channel mode; writes the model "
                                           "module with --write.")
-    p.add_argument("--cases", type=int, default=DEFAULT_CASES, metavar="N", help=f"cases (default {DEFAULT_CASES})")
+    p.add_argument("--n-cases", type=int, default=TUNE_CASES, metavar="N", dest="cases",
+                   help=f"cases (default {TUNE_CASES}, what the packaged models were fitted on)")
+    deprecated_alias(p, "--cases", "--n-cases", "cases", type=int)
     p.add_argument("--seed", type=int, default=TUNE_SEED, metavar="S", help=f"tuning seed (default {TUNE_SEED})")
-    p.add_argument("--out", default="out/evaluate", metavar="DIR", help="feature records (features_seed<S>.jsonl)")
-    p.add_argument("--write", default=None, metavar="FILE.py",
-                   help="write the models here (hht_monitor_node/score_model.py replaces the packaged ones)")
+    p.add_argument("--out-dir", default="out/evaluate", metavar="DIR", dest="out",
+                   help="feature records (features_seed<S>.jsonl; default out/evaluate)")
+    deprecated_alias(p, "--out", "--out-dir", "out")
+    p.add_argument("--write", default=None, metavar="FILE.json",
+                   help="write the models here (hht_monitor_node/score_model.json replaces the packaged ones)")
     p.add_argument("--json", action="store_true", help="print the fit summary as JSON")
-    _engine_args(p)
+    add_engine_arguments(p, batch_help=_BATCH_HELP)
     p.set_defaults(func=_cmd_tune)
 
     p = subparsers.add_parser("evaluate-onset", help="detection delay of faults starting mid-stream; false alarms",
@@ -81,12 +84,16 @@ def register(subparsers) -> None:
                                           "is lowered at run time and a crack that appears or deepens (detection "
                                           "delay in windows, median and maximum), and long healthy noisy streams "
                                           "(false alarms per hour of simulated time).")
-    p.add_argument("--out", default="out/onset", metavar="DIR", help="report.json goes here (default out/onset)")
-    p.add_argument("--cases", type=int, default=None, metavar="N", help="onset streams per scenario (default 24)")
+    p.add_argument("--out-dir", default="out/onset", metavar="DIR", dest="out",
+                   help="report.json goes here (default out/onset)")
+    deprecated_alias(p, "--out", "--out-dir", "out")
+    p.add_argument("--n-cases", type=int, default=None, metavar="N", dest="cases",
+                   help="onset streams per scenario (default 24)")
+    deprecated_alias(p, "--cases", "--n-cases", "cases", type=int)
     p.add_argument("--hours", type=float, default=None, metavar="H",
                    help="simulated hours of healthy streams for the false-alarm rate (default 1.0)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
-    _engine_args(p)
+    add_engine_arguments(p, batch_help=_BATCH_HELP)
     p.set_defaults(func=_cmd_onset)
 
     p = subparsers.add_parser("imf-stability", help="IMF count and meaning over consecutive windows; EMD vs masked sift",
@@ -96,7 +103,7 @@ def register(subparsers) -> None:
     p.add_argument("--windows", type=int, default=100, metavar="N", help="consecutive windows per case (default 100)")
     p.add_argument("--snr", type=float, default=30.0, metavar="DB", help="noise level (default 30)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    _engine_args(p)
+    add_engine_arguments(p, batch_help=_BATCH_HELP)
     p.set_defaults(func=_cmd_stability)
 
 
@@ -109,8 +116,7 @@ def _cmd_evaluate(args) -> int:
         cache = out / f"cases_seed{args.seed}.jsonl"
         if args.fresh and cache.exists():
             cache.unlink()
-        records = run_space(args.cases, args.seed, snrs=snrs, workers=args.workers, scheduler=args.scheduler,
-                            batch_size=args.batch_size, progress=not args.json, cache=cache)
+        records = run_space(args.cases, args.seed, snrs=snrs, **engine_kwargs(args), progress=not args.json, cache=cache)
     except (ValueError, EngineError) as exc:
         return _error(str(exc))
     rep = summarize(records)
@@ -140,8 +146,7 @@ def _cmd_tune(args) -> int:
     from .studies.tune_detector import fit_models, write_score_model
     try:
         cache = Path(args.out) / f"features_seed{args.seed}.jsonl"
-        records = run_space(args.cases, args.seed, tuning=True, workers=args.workers, scheduler=args.scheduler,
-                            batch_size=args.batch_size, progress=not args.json, cache=cache)
+        records = run_space(args.cases, args.seed, tuning=True, **engine_kwargs(args), progress=not args.json, cache=cache)
         models, info = fit_models(records)
     except (ValueError, EngineError) as exc:
         return _error(str(exc))
@@ -164,8 +169,7 @@ def _cmd_onset(args) -> int:
     from .studies.onset import format_onset, run_onset
     try:
         kw = {k: v for k, v in (("cases", args.cases), ("hours", args.hours)) if v is not None}
-        rep = run_onset(workers=args.workers, scheduler=args.scheduler, batch_size=args.batch_size,
-                        progress=not args.json, **kw)
+        rep = run_onset(**engine_kwargs(args), progress=not args.json, **kw)
     except (ValueError, EngineError) as exc:
         return _error(str(exc))
     out = Path(args.out)
@@ -179,8 +183,7 @@ def _cmd_stability(args) -> int:
     from .engine import EngineError
     from .studies.imf_stability import format_stability, run_stability
     try:
-        rep = run_stability(windows=args.windows, snr_db=args.snr, workers=args.workers, scheduler=args.scheduler,
-                            batch_size=args.batch_size, progress=not args.json)
+        rep = run_stability(windows=args.windows, snr_db=args.snr, **engine_kwargs(args), progress=not args.json)
     except (ValueError, EngineError) as exc:
         return _error(str(exc))
     print(json.dumps(rep, indent=1) if args.json else format_stability(rep))

@@ -56,6 +56,8 @@ def _check(spec, value, where: str):
     elif isinstance(d, str):
         if not isinstance(value, str):
             raise CliError(f"{name}: allowed a string")
+        if spec.choices and value not in spec.choices:
+            raise CliError(f"{name}: allowed {spec.allowed}")
         return value
     if spec.range is not None:
         lo, hi = spec.range

@@ -103,7 +103,8 @@ def test_a_torsional_ring_once_per_revolution_is_rub_evidence():
     quiet = classify_window(window_features(y, z, 1e-9 * np.random.default_rng(4).standard_normal(N), FS, F_ROT))
     # the ring alone (a lateral response without any contact signature) raises the rub odds by > 20x, and the
     # torsional terms are what raise it; a real rub also shows laterally (the paper cases above)
-    odds = (lambda p: p / (1 - p))
+    def odds(p):
+        return (p / (1 - p))
     assert odds(d.scores["rub"]) > 20 * odds(quiet.scores["rub"])
     tors = {e["feature"]: e["contribution"] for e in d.evidence["rub"] if e["feature"].startswith("tors_")}
     assert tors["tors_ring_share"] > 0.5 and sum(tors.values()) > 2.0

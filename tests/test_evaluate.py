@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 from rotor_hht.studies.metrics import auc, balanced_accuracy, confusion_matrix, recall, roc_curve
-from rotor_hht.studies.space_cases import (KINDS, RANGES, add_noise, make_space_cases, rotor_config,
-                                           simulate_space_case, warmup_revolutions, with_noise)
+from rotor_hht.studies.space_cases import (
+    KINDS,
+    RANGES,
+    add_noise,
+    make_space_cases,
+    rotor_config,
+    simulate_space_case,
+    warmup_revolutions,
+    with_noise,
+)
 
 
 def test_cases_are_seeded_balanced_and_in_range():

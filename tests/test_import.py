@@ -15,6 +15,7 @@ def original():
     """Paper crack_rub, 3 windows at 30 dB, starting 10 samples before a revolution (the keyphasor's
     first pulse), and the monitor's decisions on it."""
     from _sim import simulate_arrays
+
     from hht_monitor_node.pipeline import run_arrays
     from rotor_hht.studies.space_cases import noisy_channels
     arrays, fs = simulate_arrays("crack_rub", 14)

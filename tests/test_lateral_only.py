@@ -17,6 +17,7 @@ NOTE = "torsional channel absent: lateral rules only"
 @pytest.fixture(scope="module")
 def rub():
     from _sim import simulate_arrays
+
     from rotor_hht.studies.space_cases import noisy_channels
     a, fs = simulate_arrays("crack_rub", 8)
     a = dict(a)

@@ -55,6 +55,7 @@ def test_order_peak_of_a_mode_between_two_orders():
 
 def test_simulated_rub_gives_the_modal_frequency():
     from _sim import simulate_arrays
+
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.modal import natural_frequencies
     arrays, fs = simulate_arrays("rub", 4)

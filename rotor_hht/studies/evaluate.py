@@ -37,10 +37,12 @@ import numpy as np
 from .metrics import CLASSES, COLUMNS, auc, balanced_accuracy, confusion_matrix, recall, roc_curve
 from .space_cases import SNR_LEVELS_DB, SpaceCase, make_space_cases, simulate_space_case, with_noise
 
-__all__ = ["DEFAULT_CASES", "TUNE_SEED", "REPORT_SEED", "MODES", "window_inputs", "case_features", "evaluate_case",
+__all__ = ["DEFAULT_CASES", "TUNE_CASES", "TUNE_SEED", "REPORT_SEED", "MODES", "window_inputs", "case_features", "evaluate_case",
            "run_space", "summarize", "format_report", "design_cases", "load_records", "save_records"]
 
 DEFAULT_CASES = 1000
+#: cases of the tuning seed the packaged score models were fitted on (hht_monitor_node/score_model.json "tuning")
+TUNE_CASES = 600
 TUNE_SEED = 1
 REPORT_SEED = 2
 #: the decisions scored: the default path (all channels), lateral-only, and one probe (y) with and without torsion
@@ -345,6 +347,7 @@ def design_cases(*, snrs=(None,) + SNR_LEVELS_DB, warmup: float = 20.0, detector
     from hht_monitor_node.pipeline import MonitorPipeline, run_arrays
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import run
+
     from .space_cases import noisy_channels
     out = {}
     for case in CLASSES:

@@ -69,8 +69,7 @@ def window_stats(imfs: np.ndarray, x: np.ndarray, theta: np.ndarray, fs: float |
     out = {"n_imf": int(imfs.shape[0]), "onex_imf": k,
            "onex_purity": float(p[k] / p_sig) if p_sig > 0 and k >= 0 else float("nan")}
     if fs is not None and f_rot is not None and imfs.size:
-        from hht_monitor_node.hht.hilbert import (analytic_signal, instantaneous_amplitude,
-                                                  instantaneous_frequency, interior_mask)
+        from hht_monitor_node.hht.hilbert import analytic_signal, instantaneous_amplitude, instantaneous_frequency, interior_mask
         from hht_monitor_node.orders import order_spectrum
         z = analytic_signal(imfs)
         a, f = instantaneous_amplitude(z), instantaneous_frequency(z, fs)
@@ -84,7 +83,7 @@ def window_stats(imfs: np.ndarray, x: np.ndarray, theta: np.ndarray, fs: float |
 
 def _signals(case, windows: int, snr_db: float, seed: int):
     """(fs, f_rot, theta, {channel: array}, silent channels) of ``windows`` steady windows of ``case``."""
-    from .space_cases import SILENT_CHANNEL, DISC_RADIUS_M, make_space_cases, noisy_channels, simulate_space_case
+    from .space_cases import DISC_RADIUS_M, SILENT_CHANNEL, make_space_cases, noisy_channels, simulate_space_case
     if isinstance(case, str):
         from rotor_sim_node.model.config import preset
         from rotor_sim_node.model.simulate import run
