@@ -28,11 +28,12 @@ for tuning: :func:`design_cases` reports them apart.
 from __future__ import annotations
 
 import json
-import math
 import time
 from pathlib import Path
 
 import numpy as np
+
+from hht_monitor_node.messages import json_safe as _clean
 
 from .metrics import CLASSES, COLUMNS, auc, balanced_accuracy, confusion_matrix, recall, roc_curve
 from .space_cases import SNR_LEVELS_DB, SpaceCase, make_space_cases, simulate_space_case, with_noise
@@ -48,21 +49,6 @@ REPORT_SEED = 2
 #: the decisions scored: the default path (all channels), lateral-only, and one probe (y) with and without torsion
 MODES = ("full", "lateral", "one_probe_torsional", "one_probe")
 _CHANNELS = ("shaft_angle_deg", "lateral_y_m", "lateral_z_m", "torsional_rad")
-
-
-def _clean(obj):
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
 
 
 def _case_meta(sim: dict) -> dict:
