@@ -128,8 +128,17 @@ def test_noise_alone_gets_no_decision_and_says_why(seed):
 
 def test_healthy_rotor_with_noise_is_healthy_with_estimated_frequency():
     """The default path (torsional natural frequency estimated from the window) on a noisy healthy
-    rotor with a torsional channel that carries a response (issue 14)."""
-    d = classify_window(window_features(*_synthetic(0.0, noise=0.1), FS, F_ROT, torsional_hz=None))
+    rotor whose torsional channel carries a steady tone at the torsional mode (no restart per
+    revolution: nothing rings it), 10 % noise on every channel (issue 14)."""
+    rng = np.random.default_rng(0)
+    n = np.arange(N)
+    th = 2 * np.pi * F_ROT * n / FS
+    y = -1.06e-4 + 1e-6 * np.cos(th) + 0.1e-6 * rng.standard_normal(N)
+    z = 1e-6 * np.sin(th) + 0.1e-6 * rng.standard_normal(N)
+    t = 1e-6 * np.cos(2 * np.pi * TN * n / FS + 0.3) + 0.1e-6 * rng.standard_normal(N)
+    f = window_features(y, z, t, FS, F_ROT, torsional_hz=None)
+    assert f["tors_tn_source"] == "estimated"
+    d = classify_window(f)
     assert d.decision == "healthy", d.as_dict()
 
 
