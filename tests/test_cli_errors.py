@@ -207,13 +207,24 @@ def test_analyze_with_unequal_channel_lengths_is_an_error(files, capsys):
 
 
 def test_analyze_without_a_channel_says_why_there_is_no_decision(files, capsys):
-    _npz(files / "r.npz", drop=("lateral_z_m",))
+    _npz(files / "r.npz", drop=("lateral_y_m",))
     assert main(["analyze", "r.npz", "--out-dir", "an", "--no-figures", "--json"]) == 0
     cap = capsys.readouterr()
     rep = json.loads(cap.out)
-    assert rep["decisions"] == [None, None]
-    assert "lacks lateral_z_m" in rep["decisions_note"]
-    assert re.search(r"warning: no detector decisions: the recording lacks lateral_z_m", cap.err)
+    assert [d["decision"] for d in rep["decisions"]] == [None, None]
+    assert all("no lateral_y_m channel" in d["reason"] for d in rep["decisions"])
+    assert re.search(r"warning: no detector decisions: the recording lacks lateral_y_m", cap.err)
+
+
+def test_analyze_with_one_probe_decides_and_says_in_which_mode(files, capsys):
+    _npz(files / "r.npz", drop=("lateral_z_m",))
+    assert main(["analyze", "r.npz", "--out-dir", "an", "--no-figures", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert len(rep["decisions"]) == 2
+    for d in rep["decisions"]:
+        assert d["decision"] is not None or d["reason"], d
+        if d["decision"] is not None:
+            assert d["mode"].startswith("one_probe") and d["note"].startswith("one lateral probe")
 
 
 def test_analyze_warns_about_a_jump_in_time(files, capsys):

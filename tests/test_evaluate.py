@@ -115,7 +115,9 @@ def test_records_are_cached_and_reproducible(tiny):
     records, cache = tiny
     again = run_space(4, 5, snrs=(30.0,), workers=0, cache=cache)          # from the cache, nothing run
     assert again == records
-    fresh = evaluate_case(make_space_cases(2, 5)[1], snrs=(30.0,))
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(limits=1):        # as every engine task runs (BLAS may sum in another order)
+        fresh = evaluate_case(make_space_cases(2, 5)[1], snrs=(30.0,))
     assert [w["full"] for w in fresh["windows"]] == [w["full"] for w in records[1]["windows"]]
 
 
@@ -150,7 +152,7 @@ def test_fitting_recovers_a_known_logistic_model():
 
 
 def test_cli_evaluate_json(tmp_path, capsys):
-    from rotor_sim_node.cli import main
+    from rotor_hht.cli import main
     assert main(["evaluate", "--cases", "2", "--seed", "5", "--snr", "30", "--workers", "0", "--no-design",
                  "--out", str(tmp_path), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
@@ -159,7 +161,7 @@ def test_cli_evaluate_json(tmp_path, capsys):
 
 
 def test_cli_evaluate_rejects_bad_arguments(tmp_path, capsys):
-    from rotor_sim_node.cli import main
+    from rotor_hht.cli import main
     assert main(["evaluate", "--cases", "0", "--workers", "0", "--out", str(tmp_path)]) == 2
     assert "n_cases = 0 is invalid" in capsys.readouterr().err
     assert main(["evaluate", "--cases", "1", "--workers", "-1", "--out", str(tmp_path)]) == 2

@@ -165,7 +165,7 @@ def test_non_uniform_time_is_refused(tmp_path):
 
 
 def test_cli_import(tmp_path, original, capsys):
-    from rotor_sim_node.cli import main
+    from rotor_hht.cli import main
     a, fs, ref, _ = original
     p = tmp_path / "c.csv"
     _write_csv(p, ["y", "z", "kp"], [a["lateral_y_m"] * 1e6, a["lateral_z_m"] * 1e6, _pulse(a["shaft_angle_deg"])])

@@ -194,14 +194,13 @@ def test_zone_track_of_a_run(slow):
 
 # ----------------------------------------------------------------------------- the monitor through a ramp
 def test_monitor_keeps_analysing_through_a_speed_change_at_a_fixed_rate():
-    from hht_monitor_node.features import PAPER_TORSIONAL_HZ
     from hht_monitor_node.pipeline import MonitorPipeline
     from rotor_sim_node.chunks import stream_to_chunks
     from rotor_sim_node.model.speed_stream import make_stream
     cfg = preset("paper", "crack").replace(**{"integration.warmup_revolutions": 5.0,
                                               "integration.steps_per_degree": 10})
     s = make_stream(cfg, "reduced", output_rate_hz=5270.4, max_accel_hz_s=4.0)
-    pipe = MonitorPipeline(torsional_hz=PAPER_TORSIONAL_HZ)
+    pipe = MonitorPipeline(torsional_hz=95.35)      # as a user gives it from the rotor's modal analysis
     out = []
     for i in range(120):                             # 2 s: 14.64 -> 18 Hz from chunk 20 on
         if i == 20:

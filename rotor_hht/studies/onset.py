@@ -73,7 +73,7 @@ class _Feeder:
         self.contact: list = []
 
     def run(self, n: int, chunk: int = _CHUNK) -> None:
-        from msgs_util.packing import vibration_chunk
+        from msgs_util.chunk import vibration_chunk
         while n > 0:
             k = min(chunk, n)
             c = self.s.next(k)
