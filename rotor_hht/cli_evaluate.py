@@ -17,7 +17,7 @@ import json
 import sys
 from pathlib import Path
 
-from rotor_hht.cli_checks import deprecated_alias
+from rotor_hht.cli_checks import deprecated_alias, int_arg
 from rotor_hht.cli_engine import add_engine_arguments, engine_kwargs
 
 __all__ = ["register"]
@@ -52,6 +52,8 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=REPORT_SEED, metavar="S",
                    help=f"space seed (default {REPORT_SEED}, the report seed; the models were tuned on {TUNE_SEED})")
     p.add_argument("--snr", default="40,30,20", metavar="DB,..", help="noise levels (default 40,30,20)")
+    p.add_argument("--windows", type=int_arg(1, 100), default=2, metavar="K",
+                   help="windows of four revolutions per case and noise level, 1 to 100 (default 2)")
     p.add_argument("--out-dir", default="out/evaluate", metavar="DIR", dest="out",
                    help="records (cases_seed<S>.jsonl, resumable) and report.json go here (default out/evaluate)")
     deprecated_alias(p, "--out", "--out-dir", "out")
@@ -116,7 +118,7 @@ def _cmd_evaluate(args) -> int:
         cache = out / f"cases_seed{args.seed}.jsonl"
         if args.fresh and cache.exists():
             cache.unlink()
-        records = run_space(args.cases, args.seed, snrs=snrs, **engine_kwargs(args), progress=not args.json, cache=cache)
+        records = run_space(args.cases, args.seed, snrs=snrs, windows=args.windows, **engine_kwargs(args), progress=not args.json, cache=cache)
     except (ValueError, EngineError) as exc:
         return _error(str(exc))
     rep = summarize(records)

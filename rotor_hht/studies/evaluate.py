@@ -210,8 +210,10 @@ def run_space(n_cases: int = DEFAULT_CASES, seed: int = REPORT_SEED, *, snrs=SNR
         done = {i: r for i, r in load_records(cache).items()
                 if r["case"]["seed"] == seed and i < n_cases and ("features" in r["windows"][0]) == bool(
                     tuning or keep_features)}
-    todo = [c for c in cases if c.index not in done]
     snrs = tuple(float(s) for s in snrs)
+    want = sorted((s, w) for s in snrs for w in range(windows))      # a record of other levels or windows is redone
+    done = {i: r for i, r in done.items() if sorted((float(w["snr_db"]), w["window"]) for w in r["windows"]) == want}
+    todo = [c for c in cases if c.index not in done]
     if tuning:
         fn, items = _batch_features, [(c, snrs, windows) for c in todo]
     else:
