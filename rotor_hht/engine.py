@@ -30,7 +30,7 @@ import math
 import os
 from typing import Any, Callable, Sequence
 
-__all__ = ["EngineError", "run_batches", "default_batch_size", "local_cluster", "WORKER_ENV", "QUIET_CONFIG"]
+__all__ = ["EngineError", "run_batches", "default_batch_size", "TASKS_PER_WORKER", "local_cluster", "WORKER_ENV", "QUIET_CONFIG"]
 
 #: Dask settings of a local cluster: no statistical profiler, and the event-loop tick, memory and
 #: system monitors at 1-2 s instead of 20-500 ms. An idle 2-worker cluster then costs about 2 %
@@ -49,11 +49,20 @@ class EngineError(ValueError):
     """A bad engine setting (workers, scheduler address, batch size)."""
 
 
-def default_batch_size(n_items: int, n_workers: int) -> int:
-    """About four tasks per worker, so the load balances and a lost task costs little."""
+#: Tasks per worker when the batch size is not given. Points of one study differ in cost (a point
+#: whose transient decays slowly gets a longer warm-up, up to several times the others), so a
+#: worker that draws the last long task idles the other (seen in the Dask task stream of
+#: ``rotor-hht bench-sweep``: one 4-point task of 2.3 s among 0.6 s ones); smaller tasks share it out.
+TASKS_PER_WORKER = 8
+
+
+def default_batch_size(n_items: int, n_workers: int, cap: int | None = None) -> int:
+    """Points per task: about TASKS_PER_WORKER tasks per worker (load balance, little lost on a
+    crash), at most ``cap`` points per task."""
     if n_items <= 0:
         return 1
-    return max(1, math.ceil(n_items / max(1, 4 * n_workers)))
+    bs = max(1, math.ceil(n_items / max(1, TASKS_PER_WORKER * n_workers)))
+    return bs if cap is None else min(bs, cap)
 
 
 def _check(workers, scheduler, batch_size) -> None:

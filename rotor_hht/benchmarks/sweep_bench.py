@@ -55,11 +55,10 @@ def _rows_equal(a, b) -> bool:
 
 def bench_sweep(points: int = 32, revolutions: int = 64, workers: int = 2, batch_size: int | None = None) -> dict:
     """Measure (see the module docstring); returns a JSON-ready dict."""
-    import math
 
     from distributed import Client
 
-    from rotor_hht.engine import local_cluster, run_batches
+    from rotor_hht.engine import default_batch_size, local_cluster, run_batches
 
     from ..studies.sweep import DEFAULT_TASK_POINTS
     base = preset("paper", "rub")
@@ -68,7 +67,7 @@ def bench_sweep(points: int = 32, revolutions: int = 64, workers: int = 2, batch
     base_d, st_d = to_dict(base), st.as_dict()
     items = [(i, p, point_key(point_config(base_d, p))) for i, p in enumerate(grid([axis]))]
     fn = functools.partial(_run_batch, base_d, st_d)
-    bs = batch_size or max(1, min(DEFAULT_TASK_POINTS, math.ceil(points / (4 * workers))))   # as run_sweep
+    bs = batch_size or default_batch_size(points, workers, cap=DEFAULT_TASK_POINTS)   # as run_sweep
     run_point(point_config(base_d, items[0][1]), st)             # compile / load the kernels here
     me = psutil.Process()
     t, c = time.perf_counter(), me.cpu_times()

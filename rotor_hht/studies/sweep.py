@@ -17,7 +17,6 @@ from __future__ import annotations
 import copy
 import functools
 import json
-import math
 import os
 import time
 from collections import Counter
@@ -136,7 +135,7 @@ def run_sweep(base: RotorConfig, axes: list[Axis], settings: PointSettings, out_
     """Run (or finish) the sweep into ``out_dir``; returns the table of every grid point."""
     import pyarrow as pa
 
-    from rotor_hht.engine import run_batches
+    from rotor_hht.engine import default_batch_size, run_batches
     t0 = time.perf_counter()
     base_d = to_dict(base)
     st_d = settings.as_dict()
@@ -154,7 +153,7 @@ def run_sweep(base: RotorConfig, axes: list[Axis], settings: PointSettings, out_
 
     if todo:
         nw = 1 if workers == 0 else (workers or os.cpu_count() or 1)
-        bs = batch_size or max(1, min(DEFAULT_TASK_POINTS, math.ceil(len(todo) / (4 * nw))))
+        bs = batch_size or default_batch_size(len(todo), nw, cap=DEFAULT_TASK_POINTS)
         run_batches(functools.partial(_run_batch, base_d, st_d), todo, workers=workers, scheduler=scheduler,
                     batch_size=bs, progress=progress, desc="sweep", on_batch=on_batch)
     all_rows = pa.concat_tables(([stored] if stored is not None else []) + fresh)

@@ -111,7 +111,7 @@ def local_forces(c, s, ql, vl, ubp, rubp, ck_on, ck, mask, work, fl, diag):
 
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Lc, Uc, dinv, Md, Dd, Fg, lrp, lci, lval,
              ubp, rubp, ck_on, ck, mask, work,
              ql, vl, fl, diag, y1, y2, rhs, out, limit):
@@ -192,7 +192,7 @@ def full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Lc, Uc, dinv, M
     return -1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def reduced_run(n_samples, steps_per_sample, t0, dt, zr, zi, Ar, Ai, Br, Bi, PjT, XrT, XiT, qs, Rres,
                 gmeta, gc, gq, grr, gx, gy, vsched, vx, vy, zero4, ubp, rubp, ck_on, ck, mask, work, ql, vl, fl,
                 fprev, diag, gr, gi, mw, out, limit):
