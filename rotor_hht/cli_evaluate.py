@@ -22,7 +22,7 @@ from rotor_hht.cli_engine import add_engine_arguments, engine_kwargs
 
 __all__ = ["register"]
 
-_BATCH_HELP = "cases per engine task (default: about four tasks per worker)"
+_BATCH_HELP = "cases per engine task (default: the engine's, about eight tasks per worker)"
 
 
 def _error(msg: str) -> int:
