@@ -216,11 +216,14 @@ def _simulate(cfg: RotorConfig, st: PointSettings) -> dict:
 
 
 def _diagnose(out: np.ndarray, fs: float, f_rot: float) -> dict:
-    from hht_monitor_node.detector import classify_window
+    from hht_monitor_node.detector import InvalidWindow, classify_window
     from hht_monitor_node.features import window_features
     f = window_features(out[:, 0], out[:, 1], out[:, 2], fs, f_rot, torsional_hz=None,
                         shaft_angle_deg=np.arange(1, out.shape[0] + 1) % 360)
-    d = classify_window(f)
+    try:
+        d = classify_window(f)
+    except InvalidWindow as exc:            # no decision, and the reason (the point's dynamics stay)
+        return {"decision": f"none: {exc.reason}", "crack_score": math.nan, "rub_score": math.nan}
     return {"decision": d.decision, "crack_score": float(d.scores["crack"]), "rub_score": float(d.scores["rub"])}
 
 
