@@ -16,7 +16,9 @@ Topic names are relative to the node's namespace (``/r1/rotor/vibration`` in ``/
 * out ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``) after every window and every
   ``diagnostics_period_s``, hardware_id the ``rotor_id`` parameter (default: the namespace):
   ``<node name>: rotor fault`` (OK healthy, WARN crack or rub, ERROR both, STALE before any
-  data and when no data came for ``stale_timeout_s``) and
+  data and when no data came for ``stale_timeout_s``; the message and the key-values ``mode`` /
+  ``note`` say which channels decided, e.g. "torsional channel absent: lateral rules only"; the
+  torsional natural frequency is estimated from the data unless ``torsional_hz`` gives one) and
   ``<node name>: input stream`` (WARN for ``event_hold_s`` after a gap, duplicate,
   out-of-order chunk, NaN, sample-rate change, malformed message or discarded window,
   naming it), and ``<node name>: <rotor> shaft vibration`` (zone A-D of the window's

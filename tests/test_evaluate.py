@@ -121,6 +121,15 @@ def test_records_are_cached_and_reproducible(tiny):
     assert [w["full"] for w in fresh["windows"]] == [w["full"] for w in records[1]["windows"]]
 
 
+def test_two_workers_give_the_serial_records(tiny):
+    """The evaluation on a local Dask cluster (as ``rotor-hht evaluate --workers 2``) equals the serial run."""
+    from rotor_hht.studies.evaluate import run_space
+    records, _ = tiny
+    par = run_space(2, 5, snrs=(30.0,), workers=2, batch_size=1)
+    strip = lambda recs: [{k: v for k, v in r.items() if k != "seconds"} for r in recs]  # noqa: E731
+    assert strip(par) == strip(records[:2])
+
+
 def test_tuning_features_are_the_pipelines(tiny):
     """case_features (the tuning table) computes what the pipeline computes for the same window."""
     from hht_monitor_node.pipeline import MonitorPipeline, run_arrays
