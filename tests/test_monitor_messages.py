@@ -258,3 +258,31 @@ def test_pipeline_counts_after_bad_data():
     assert counts["samples_received"] == 180 and counts["next_sample_index"] == 270
     assert counts["malformed_messages"] == 2 and counts["events_total"] >= 1
     assert not math.isnan(counts["pending_samples"])
+
+
+def test_lateral_only_status_carries_the_note():
+    """A stream without a torsional channel: the rotor-fault status (message and key-values) and the
+    fault JSON say "torsional channel absent: lateral rules only"."""
+    from msgs_util.chunk import Chunk
+    pipe = MonitorPipeline()
+    out = []
+    for i in range(32):
+        k = np.arange(i * 90, (i + 1) * 90, dtype=float)
+        th = np.deg2rad(k)
+        rng = np.random.default_rng(i)
+        data = np.column_stack([k, 1e-5 * np.cos(th) + 2e-6 * np.cos(2 * th) + 1e-8 * rng.standard_normal(90),
+                                1e-5 * np.sin(th) + 1e-8 * rng.standard_normal(90)])
+        out.extend(pipe.feed(Chunk(("shaft_angle", "lateral_y", "lateral_z"), ("deg", "m", "m"), FS, i * 90,
+                                   i * 90 / FS, data, {"stream": "vibration"})))
+    assert len(out) == 2
+    r = out[-1]
+    note = "torsional channel absent: lateral rules only"
+    assert r.mode == "lateral" and r.note == note
+    st = M.window_status(r, hardware_id="r1")
+    assert st["name"] == "hht_monitor_node: r1 fault"
+    assert st["message"].endswith(note)
+    v = _values(st)
+    assert v["mode"] == "lateral" and v["note"] == note
+    assert v["torsional_hz"].startswith("n/a")
+    f = M.fault_summary(r, hardware_id="r1")
+    assert f["mode"] == "lateral" and f["note"] == note
