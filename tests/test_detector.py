@@ -38,7 +38,7 @@ TN = 95.35          # the torsional mode of the synthetic signals below (Hz)
 
 @pytest.fixture(scope="module")
 def paper_windows():
-    """Four revolutions after a 20-revolution warm-up of each paper case (reduced model, no noise)."""
+    """Four revolutions after the preset's warm-up of each paper case (reduced model, no noise)."""
     from _sim import simulate_arrays
     out = {}
     for case in CLASSES:

@@ -329,9 +329,11 @@ def format_report(rep: dict, *, title: str = "") -> str:
     return "\n".join(lines)
 
 
-def design_cases(*, snrs=(None,) + SNR_LEVELS_DB, warmup: float = 20.0, detector_config=None) -> dict:
+def design_cases(*, snrs=(None,) + SNR_LEVELS_DB, warmup: float | None = None, detector_config=None) -> dict:
     """The paper's four cases (not in the space, not used for tuning): the decision of each of their first
-    three windows (reduced model, ``warmup`` revolutions), noise-free and at each noise level."""
+    three windows (reduced model, after the preset's warm-up unless ``warmup`` revolutions are given),
+    noise-free and at each noise level, on the default path (``clean``, ``40`` ...) and without the
+    torsional channel (``lateral clean``, ``lateral 40`` ...)."""
     from hht_monitor_node.pipeline import MonitorPipeline, run_arrays
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import run
@@ -339,18 +341,24 @@ def design_cases(*, snrs=(None,) + SNR_LEVELS_DB, warmup: float = 20.0, detector
     from .space_cases import noisy_channels
     out = {}
     for case in CLASSES:
-        cfg = preset("paper", case).replace(**{"integration.model": "reduced",
-                                               "integration.warmup_revolutions": float(warmup)})
+        changes = {"integration.model": "reduced"}
+        if warmup is not None:
+            changes["integration.warmup_revolutions"] = float(warmup)
+        cfg = preset("paper", case).replace(**changes)
         res = run(cfg, revolutions=12, model="reduced")
         base = {k: getattr(res, k) for k in _CHANNELS}
         per = {}
-        for snr in snrs:
-            arrays = dict(base)
-            if snr is not None:
-                rng = np.random.default_rng([2009, CLASSES.index(case), int(round(10 * snr))])
-                arrays.update(noisy_channels(base, snr, rng))
-            results, pipe = run_arrays(arrays, res.sample_rate_hz,
-                                       pipeline=MonitorPipeline(detector_config))
-            per["clean" if snr is None else f"{snr:g}"] = [r.window_decision for r in results]
+        for lateral in (False, True):
+            for snr in snrs:
+                arrays = dict(base)
+                if snr is not None:
+                    rng = np.random.default_rng([2009, CLASSES.index(case), int(round(10 * snr))])
+                    arrays.update(noisy_channels(base, snr, rng))
+                if lateral:
+                    arrays.pop("torsional_rad")
+                results, pipe = run_arrays(arrays, res.sample_rate_hz,
+                                           pipeline=MonitorPipeline(detector_config))
+                key = ("lateral " if lateral else "") + ("clean" if snr is None else f"{snr:g}")
+                per[key] = [r.window_decision for r in results]
         out[case] = per
     return out

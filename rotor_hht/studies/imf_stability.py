@@ -87,7 +87,7 @@ def _signals(case, windows: int, snr_db: float, seed: int):
     if isinstance(case, str):
         from rotor_sim_node.model.config import preset
         from rotor_sim_node.model.simulate import run
-        cfg = preset("paper", case).replace(**{"integration.model": "reduced", "integration.warmup_revolutions": 20.0})
+        cfg = preset("paper", case).replace(**{"integration.model": "reduced"})       # after the preset's warm-up
         res = run(cfg, revolutions=4 * windows, model="reduced")
         base = {k: getattr(res, k) for k in ("lateral_y_m", "lateral_z_m", "torsional_rad")}
         fs, f_rot, ang = float(res.sample_rate_hz), float(cfg.speed_hz), res.shaft_angle_deg
