@@ -86,7 +86,7 @@ setup(
     ],
     extras_require={
         "ros": ["ros-jazzy-rclpy", "ros-jazzy-common-interfaces", "ros-jazzy-rmw-fastrtps-cpp"],
-        "test": ["pytest>=8", "rosbags>=0.10", "ruff>=0.5"],
+        "test": ["pytest>=8", "pytest-xdist>=3.5", "rosbags>=0.10", "ruff>=0.5"],
     },
     entry_points={"console_scripts": [
         "rotor-hht = rotor_hht.cli:main",

@@ -40,7 +40,12 @@ def main():
 
     rclpy.init()
     node = rclpy.create_node("scenario_two_rotors")
-    spin = lambda t: rclpy.spin_once(node, timeout_sec=t)  # noqa: E731
+    seen_topics: set = set()
+
+    def spin(t):
+        # the union of the graph's topics over the run: a simulator that finished has left the graph
+        rclpy.spin_once(node, timeout_sec=t)
+        seen_topics.update(n for n, _ in node.get_topic_names_and_types())
     diag = DiagCollector(node)
     faults = {ns: [] for ns in ROTORS}
     for ns in ROTORS:
@@ -51,18 +56,21 @@ def main():
         errs[ns] = tempfile.TemporaryFile(mode="w+")
         mons[ns] = h.spawn([sys.executable, "-m", "hht_monitor_node.node", "--ros-args", "-r", f"__ns:=/{ns}",
                             "-p", "stale_timeout_s:=1.0"], stderr=errs[ns])
-    def no_data_yet(ns):
+    def no_data(ns):
+        # STALE before any data: "no data yet on ..." until stale_timeout_s, then "no data on ... for N s"
+        # (which of the two this process sees first depends on how fast discovery is)
         return any(st.hardware_id == ns and st.name.endswith(" fault") and level(st) == 3
-                   and "no data yet" in st.message for _, st in diag.statuses)
-    # the monitors say STALE ("no data yet") until the first data: see it before the simulators start
-    h.wait_until(lambda: all(no_data_yet(ns) for ns in ROTORS), 60, spin)
+                   and "no data" in st.message for _, st in diag.statuses)
+    # the monitors say STALE until the first data: see it before the simulators start
+    h.wait_until(lambda: all(no_data(ns) for ns in ROTORS), 60, spin)
+    stale_before_data = sorted({(st.name, st.hardware_id) for _, st in diag.statuses
+                                if level(st) == 3 and "no data" in st.message})
     for ns, case in ROTORS.items():
         sims[ns] = h.spawn(h.sim_cmd("-r", f"__ns:=/{ns}", "-p", f"case:={case}", "-p", f"duration_s:={a.seconds}",
                                      "-p", "real_time_factor:=1.0", "-p", "wait_for_subscribers:=1", fake=False))
     windows = int(a.seconds * 360 * 14.64) // 1440
     h.wait_until(lambda: all(len(f) >= 1 for f in faults.values()) or any(p.poll() is not None for p in sims.values()),
                  240, spin)
-    topics = sorted(n for n, _ in node.get_topic_names_and_types())     # all four nodes running
     h.wait_until(lambda: all(p.poll() is not None for p in sims.values()), 240, spin)
     h.wait_until(lambda: all(len(f) >= windows for f in faults.values()), 30, spin)
 
@@ -96,9 +104,8 @@ def main():
         decisions={ns: [f["fault"] for f in faults[ns]] for ns in ROTORS},
         fault_hardware_ids={ns: sorted({f.get("hardware_id") for f in faults[ns]}) for ns in ROTORS},
         last_window={ns: faults[ns][-1]["window"] if faults[ns] else None for ns in ROTORS},
-        late_joined=joined, status_names=names, topics=topics,
-        no_data_yet=sorted({(st.name, st.hardware_id) for _, st in diag.statuses
-                            if level(st) == 3 and "no data yet" in st.message}),
+        late_joined=joined, status_names=names, topics=sorted(seen_topics),
+        stale_before_data=stale_before_data,
         stale={ns: stale(ns) for ns in ROTORS},
         traceback={ns: "Traceback" in e for ns, e in stderr.items()},
         rosout_noise={ns: "rosout" in e for ns, e in stderr.items()})

@@ -45,8 +45,8 @@ def test_diagnostics_conventions(two):
         assert {(f"hht_monitor_node: {ns} fault", ns), (f"hht_monitor_node: {ns} input stream", ns),
                 (f"rotor_sim_node: {ns} realtime", ns)} <= names, names
     assert {hw for _, hw in names} == {"r1", "r2"}
-    seen = {tuple(x) for x in two["no_data_yet"]}
-    assert ("hht_monitor_node: r1 fault", "r1") in seen or ("hht_monitor_node: r2 fault", "r2") in seen, seen
+    before = {tuple(x) for x in two["stale_before_data"]}         # STALE until the first data, both monitors
+    assert {("hht_monitor_node: r1 fault", "r1"), ("hht_monitor_node: r2 fault", "r2")} <= before, before
     assert two["stale"] == {"r1": True, "r2": True}
 
 
