@@ -3,6 +3,7 @@ path's results: every WindowResult field, the events, counters and the node's ou
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +26,15 @@ BAGS = sorted((Path(__file__).resolve().parent.parent / "bags").glob("*.mcap"))
 
 
 def _field(v):
+    """Comparable form: arrays by their bytes; NaN (a feature a window cannot form) equal to NaN."""
     if isinstance(v, np.ndarray):
         return ("ndarray", v.dtype.str, v.shape, v.tobytes())
+    if isinstance(v, dict):
+        return {k: _field(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return type(v)(_field(x) for x in v)
+    if isinstance(v, float) and math.isnan(v):
+        return "nan"
     return v
 
 
