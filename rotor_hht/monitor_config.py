@@ -7,7 +7,8 @@ prints every parameter at its default) or as the bare mapping of parameters. Nes
 mappings are joined by dots (``detector: {rub_rule: {threshold: 2}}`` is
 ``detector.rub_rule.threshold``). Offline analysis uses ``revolutions``, ``torsional_hz``
 (0: estimated per window) and every ``detector.*`` parameter; the node's publishing and
-recording parameters are accepted and have no effect offline. An unknown name, a value of
+recording parameters and ``channel_mode`` are accepted and have no effect offline (the
+analysis uses the channels the file has: leave a column out to analyse without it). An unknown name, a value of
 the wrong type or outside its range is one error naming it.
 """
 from __future__ import annotations
