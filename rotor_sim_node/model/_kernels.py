@@ -108,7 +108,8 @@ def unbalance_force(c, s, ubp, fl):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def rub_into(ql, vl, rubp, work, fl, diag):
-    """Add the rub force (rub.rub_force) on disc v, w, thx into fl; True in contact."""
+    """Add the rub force (rub.rub_force: elastic, or with contact damping c_s = rubp[8]) on disc v, w, thx
+    into fl; True in contact (F_N > 0, or touching with the elastic law)."""
     contact = rub_force(ql[0], ql[1], vl[0], vl[1], rubp, work)
     fl[0] += work[0]
     fl[1] += work[1]

@@ -5,7 +5,7 @@ equation of motion on the free DOFs is
 
     M q'' + (C + w Gt) q' + K q = F_g + F_u(t) + F_nl(q, q', t)
 
-with C = a M + b K (Rayleigh, :class:`~rotor_sim_node.model.config.Damping`),
+with C the Rayleigh or modal damping (:func:`damping_matrix`, config.Damping),
 F_g the gravity load (y up, so weight is along -y) and F_u the unbalance at the
 disc (spec §3, "Unbalance").
 """
@@ -19,7 +19,7 @@ from .beam import element_matrices, section
 from .config import RotorConfig
 from .disc import disc_matrices
 
-__all__ = ["U", "V", "W", "TX", "TY", "TZ", "RotorSystem", "assemble", "dof"]
+__all__ = ["U", "V", "W", "TX", "TY", "TZ", "RotorSystem", "assemble", "damping_matrix", "dof"]
 
 U, V, W, TX, TY, TZ = range(6)
 
@@ -123,6 +123,25 @@ def assemble(cfg: RotorConfig) -> RotorSystem:
     free = np.array([i for i in range(nd) if i not in fixed])
     ix = np.ix_(free, free)
     Mf, Kf, Gf = M[ix], K[ix], Gt[ix]
-    a, b = cfg.damping.coefficients()
-    return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=a * Mf + b * Kf, F_gravity=F[free],
+    return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=damping_matrix(cfg, Mf, Kf), F_gravity=F[free],
                        free=free, K_element=Ke, element_length=L)
+
+
+def damping_matrix(cfg: RotorConfig, M: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Structural damping C on the free DOFs (config.Damping).
+
+    Rayleigh: C = a M + b K with (a, b) = Damping.coefficients(). Modal: with the
+    undamped modes K phi = w^2 M phi normalised to Phi^T M Phi = I,
+    C = M Phi diag(2 zeta w_i) Phi^T M, so Phi^T C Phi = diag(2 zeta w_i): every mode
+    has the ratio zeta (rigid-body modes, w = 0, none).
+    """
+    d = cfg.damping
+    if d.form == "rayleigh":
+        a, b = d.coefficients()
+        return a * M + b * K
+    from scipy.linalg import eigh
+    lam, phi = eigh(K, M)
+    w = np.sqrt(np.clip(lam, 0.0, None))
+    mp = M @ phi
+    C = (mp * (2.0 * d.ratio * w)) @ mp.T
+    return 0.5 * (C + C.T)

@@ -131,26 +131,37 @@ class Bearings:
         _choice("bearings.torsional", self.torsional, RESTRAINTS)
 
 
+DAMPING_FORMS = ("rayleigh", "modal")
+
+
 @dataclass(frozen=True)
 class Damping:
-    """Rayleigh damping C = a M + b K, fixed by a damping ratio at two frequencies.
+    """Structural damping of the shaft, of one of two forms (``form``).
 
-    The paper gives no damping. Default: zeta = 2 % at the first bending (43.9 Hz)
-    and the first torsional (95.4 Hz) natural frequencies (and less in between),
-    within the 1-5 % usual for a steel shaft on rolling-element bearings (e.g.
-    Friswell et al., *Dynamics of Rotating Machines*, 2010, §3.6 and §5.3 use
-    proportional damping of this order). 2 % rather than 1 % because the paper
-    describes the torsional ringing after each rub contact decaying before the next
-    contact: with 2 % the ring (95.4 Hz) loses 45 % of its amplitude per revolution
-    at 14.64 Hz, with 1 % only 26 %. ``ratio = 0`` makes the model undamped.
+    * ``rayleigh``: C = a M + b K, with the damping ratio ``ratio`` at the two
+      frequencies ``f1_hz`` and ``f2_hz`` (less in between, more outside).
+    * ``modal``: every undamped, non-rotating mode of (K, M) gets the same ratio,
+      C = M Phi diag(2 zeta w_i) Phi^T M with Phi^T M Phi = I (e.g. Friswell et al.
+      2010, §3.6); ``f1_hz``, ``f2_hz`` are then unused. C is dense: the full-order
+      model then takes its dense Newmark path (slower; the reduced model is unaffected).
+
+    The paper gives no damping. Default: Rayleigh, zeta = 2 % at the first bending
+    (43.9 Hz) and the first torsional (95.4 Hz) natural frequencies, within the
+    1-5 % usual for a steel shaft on rolling-element bearings (e.g. Friswell et al.,
+    *Dynamics of Rotating Machines*, 2010, §3.6 and §5.3 use proportional damping of
+    this order). With 2 % the torsional ring (95.4 Hz) after a rub contact loses 45 %
+    of its amplitude per revolution at 14.64 Hz, with 1 % only 26 %. ``ratio = 0``
+    makes the model undamped. The ``paper`` preset sets its own ratio (see _paper).
     """
 
     ratio: float = 0.02
     f1_hz: float = 43.9
     f2_hz: float = 95.4
+    form: str = "rayleigh"
 
     def __post_init__(self):
         _between("damping.ratio", self.ratio, 0.0, 1.0)
+        _choice("damping.form", self.form, DAMPING_FORMS)
         _positive("damping.f1_hz", self.f1_hz)
         _positive("damping.f2_hz", self.f2_hz)
         if self.f2_hz == self.f1_hz:
@@ -219,7 +230,12 @@ class Rub:
     """Rotor-stator rub at the disc (paper Eqs. 9-11, spec §4).
 
     e_r is measured from the stator centre, which sits at (offset_y, offset_z)
-    from the bearing centre line.
+    from the bearing centre line. Normal force in contact (e_r >= clearance):
+    F_N = max(0, k_s (e_r - clearance) + c_s de_r/dt), c_s = ``contact_damping_n_s_m``
+    (a Kelvin-Voigt contact; the clip keeps F_N >= 0: the stator never pulls).
+    ``c_s = 0`` is the paper's purely elastic law (Eq. 9). For scale, the disc mass
+    on k_s alone has the contact damping ratio c_s / (2 sqrt(k_s m)): c_s = 4583 N s/m
+    is 5 % at the paper's k_s and 6 kg.
     """
 
     enabled: bool = False
@@ -228,6 +244,7 @@ class Rub:
     friction: float = 0.2
     offset_y_m: float = 0.0
     offset_z_m: float = 0.0
+    contact_damping_n_s_m: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.enabled, bool):
@@ -237,6 +254,7 @@ class Rub:
         _between("rub.friction", self.friction, 0.0, 2.0)
         _num("rub.offset_y_m", self.offset_y_m)
         _num("rub.offset_z_m", self.offset_z_m)
+        _nonneg("rub.contact_damping_n_s_m", self.contact_damping_n_s_m)
 
 
 @dataclass(frozen=True)

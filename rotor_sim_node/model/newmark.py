@@ -181,9 +181,14 @@ class _Base:
 
 
 class FullIntegrator(_Base):
-    """All FE DOFs, Newmark-beta with constant effective matrix (spec §2.3 option 2)."""
+    """All FE DOFs, Newmark-beta with constant effective matrix (spec §2.3 option 2).
 
-    def __init__(self, cfg: RotorConfig, initial: str = "steady"):
+    Banded kernel (``_kernels.full_run``) when S has half-bandwidth <= 7, else (modal
+    damping) the dense one (``_dense_kernels.dense_full_run``); ``dense=True`` forces it.
+    """
+
+    def __init__(self, cfg: RotorConfig, initial: str = "steady", dense: bool = False):
+        self._force_dense = bool(dense)
         super().__init__(cfg, initial)
         s = self.sys
         n = s.n
@@ -216,9 +221,14 @@ class FullIntegrator(_Base):
         S = self.coef[0] * self.Mp + self.coef[1] * self.Dp + self.Kp
         n = S.shape[0]
         bw = max(abs(i - j) for i, j in zip(*np.nonzero(S)))
-        if bw > kr.BAND or n <= kr.BAND:
-            raise ValueError(f"effective matrix half-bandwidth {bw} (n = {n}): the kernel needs <= {kr.BAND} "
-                             "and more than that many DOFs")
+        self.dense = self._force_dense or bw > kr.BAND or n <= kr.BAND   # modal damping: dense C
+        if self.dense:
+            self.Sinv = np.ascontiguousarray(np.linalg.inv(S))
+            self.rhs = np.zeros(n)
+            self.sol = np.zeros(n)
+            self.y1 = np.zeros(n)
+            self.y2 = np.zeros(n)
+            return
         LU = S.copy()
         kr.band_lu(LU)
         p = kr.BAND
@@ -249,9 +259,15 @@ class FullIntegrator(_Base):
         out = np.zeros((n_samples, len(OUT_CHANNELS)))
         lf = self.lf
         t_start = self.t
-        bad = kr.full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a, self.Lc,
-                          self.Uc, self.dinv, self.Md, self.Dd, self.Fp, lf.lrp, self.lci, lf.lval, *lf.args(), lf.ql, lf.vl,
-                          lf.fl, lf.diag, self.y1, self.y2, self.rhs, out, self.limit)
+        if self.dense:
+            from ._dense_kernels import dense_full_run
+            bad = dense_full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a,
+                                 self.Sinv, self.Mp, self.Dp, self.Fp, lf.lrp, self.lci, lf.lval, *lf.args(),
+                                 lf.ql, lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.rhs, self.sol, out, self.limit)
+        else:
+            bad = kr.full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a, self.Lc,
+                              self.Uc, self.dinv, self.Md, self.Dd, self.Fp, lf.lrp, self.lci, lf.lval, *lf.args(),
+                              lf.ql, lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.rhs, out, self.limit)
         self.t = t_start + n_samples * self.spd * self.dt
         self._check(bad, out, t_start)
         return out

@@ -1,0 +1,1 @@
+"""Studies over the rotor model (parameter maps, evaluations); each module runnable with -m."""

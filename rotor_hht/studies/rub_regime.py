@@ -1,0 +1,238 @@
+"""Maps of the rub case's steady regime over the parameters the paper leaves open (issue 13).
+
+    python -m rotor_hht.studies.rub_regime --out DIR [--maps a,b] [--workers 2] [--figures DIR]
+
+Each map is a grid of points; each point is the paper's ``rub`` case with a few
+fields changed (stator offset, damping ratio and form, contact damping, speed,
+clearance, gravity model), run by ``simulate.run`` from the default initial state
+(static sag plus the linear unbalance response) for a warm-up of
+``max(min_warm, n_tau / (zeta w_1))`` (``n_tau`` damping time constants of the
+first bending mode), then ``revolutions`` steady revolutions, summarised by
+``periodicity.summary`` (Poincare samples, period, 1/2X over 1X, contact). The
+points run on ``rotor_hht.engine.run_batches`` (Dask LocalCluster, ``--workers``)
+and are appended to ``DIR/<map>.jsonl`` as they finish, so a run can be resumed.
+
+The mapped fields are always set explicitly (``BASE``), so a map does not depend
+on the preset it is used to choose. Maps run the reduced model unless a map says
+otherwise; ``confirm`` re-runs chosen points with the full order and at 2x and 4x
+the step count.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["BASE", "MAPS", "warmup_revolutions", "evaluate_point", "evaluate_batch", "map_points",
+           "run_map", "load_map", "MAP_TITLES", "interference_m", "main"]
+
+#: Mapped fields at their values on main before issue 13 (the paper's stated values where it gives any).
+BASE = {
+    "damping.form": "rayleigh",
+    "damping.ratio": 0.02,
+    "rub.offset_y_m": 0.5e-6,
+    "rub.contact_damping_n_s_m": 0.0,
+    "rub.clearance_m": 1.07e-4,
+    "speed_hz": 14.64,
+    "gravity.model": "disc",
+}
+
+F1_HZ = 43.9          # first bending natural frequency (time constant of the warm-up)
+
+
+def _cfg(point: dict):
+    from rotor_sim_node.model.config import preset
+    ch = dict(BASE)
+    ch.update(point.get("changes", {}))
+    ch["integration.steps_per_degree"] = int(point.get("steps_per_degree", 50))
+    cfg = preset("paper", point.get("case", "rub")).replace(**ch)
+    return cfg.replace(**{"integration.warmup_revolutions": float(warmup_revolutions(cfg, point))})
+
+
+def _zeta_at(cfg, f_hz: float) -> float:
+    d = cfg.damping
+    if d.form == "modal":
+        return d.ratio
+    a, b = d.coefficients()
+    w = 2 * math.pi * f_hz
+    return a / (2 * w) + b * w / 2
+
+
+def warmup_revolutions(cfg, point: dict | None = None) -> int:
+    """max(min_warm, n_tau time constants 1/(zeta w_1) of the first bending mode), in revolutions."""
+    point = point or {}
+    n_tau = float(point.get("n_tau", 10.0))
+    min_warm = int(point.get("min_warm", 60))
+    z = _zeta_at(cfg, F1_HZ)
+    tau_rev = cfg.speed_hz / (z * 2 * math.pi * F1_HZ) if z > 0 else math.inf
+    return int(min(2000, max(min_warm, math.ceil(n_tau * tau_rev))))
+
+
+def interference_m(cfg) -> float:
+    """Nominal interference: largest e_r - clearance of the rub-free linear steady orbit (static sag
+    plus the unbalance response), > 0 when that orbit would cross the stator. One number that puts
+    offset, clearance and gravity model on one axis (for the rub case, where the rotor is linear)."""
+    from rotor_sim_node.model.assembly import V, W, assemble
+    s = assemble(cfg)
+    d = cfg.disc.node
+    iv, iw = s.index(d, V), s.index(d, W)
+    q0 = np.linalg.solve(s.K, s.F_gravity)
+    w = 2 * math.pi * cfg.speed_hz
+    F = np.zeros(s.n, dtype=complex)
+    me = cfg.disc.mass_kg * cfg.unbalance.eccentricity_m * w * w * np.exp(1j * math.radians(cfg.unbalance.phase_deg))
+    F[iv], F[iw] = me, -1j * me
+    X = np.linalg.solve(s.K - w * w * s.M + 1j * w * s.damping_matrix(w), F)
+    th = np.linspace(0, 2 * math.pi, 3601)
+    y = q0[iv] + (X[iv] * np.exp(1j * th)).real - cfg.rub.offset_y_m
+    z = q0[iw] + (X[iw] * np.exp(1j * th)).real - cfg.rub.offset_z_m
+    return float(np.max(np.hypot(y, z)) - cfg.rub.clearance_m)
+
+
+def evaluate_point(point: dict) -> dict:
+    """Run one point and summarise it; errors (divergence) are recorded, not raised."""
+    import time
+
+    from rotor_hht.studies.periodicity import summary
+    from rotor_sim_node.model.simulate import run
+    t0 = time.perf_counter()
+    cfg = _cfg(point)
+    rec = {"point": point, "warmup_revolutions": cfg.integration.warmup_revolutions}
+    try:
+        res = run(cfg, int(point.get("revolutions", 32)), model=point.get("model", "reduced"))
+        rec.update(summary(res))
+    except Exception as exc:          # noqa: BLE001 - a diverged point is a result of the map
+        rec["error"] = f"{type(exc).__name__}: {exc}"
+    rec["interference_m"] = interference_m(cfg)
+    rec["wall_s"] = time.perf_counter() - t0
+    return rec
+
+
+def evaluate_batch(points: list) -> list:
+    """Engine task: evaluate a batch of points (module level, pickled to the workers)."""
+    return [evaluate_point(p) for p in points]
+
+
+def _grid(xname, xs, yname=None, ys=(None,), fixed=None, **opts):
+    pts = []
+    for yv in ys:
+        for xv in xs:
+            ch = dict(fixed or {})
+            ch[xname] = float(xv) if not isinstance(xv, str) else xv
+            if yname is not None:
+                ch[yname] = float(yv) if not isinstance(yv, str) else yv
+            pts.append({"changes": ch, **opts})
+    return {"x": xname, "y": yname, "points": pts}
+
+
+def _um(a, b, step):
+    return [round(v, 4) * 1e-6 for v in np.arange(a, b + step / 2, step)]
+
+
+ZETAS = [0.0025, 0.0035, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03]
+#: contact damping c_s [N s/m]; c_s / (2 sqrt(k_s m_disc)) = 0, 1.1, 2.7, 5.5, 11, 22 %
+CS = [0.0, 1000.0, 2500.0, 5000.0, 10000.0, 20000.0]
+
+
+def map_points(name: str) -> dict:
+    """The points of a named map: {"x": field, "y": field or None, "points": [...]}."""
+    if name not in MAPS:
+        raise ValueError(f"map = {name!r} is invalid: allowed one of " + ", ".join(MAPS))
+    return MAPS[name]()
+
+
+MAPS = {
+    # stator offset x Rayleigh damping ratio (the first look)
+    "offset_zeta_rayleigh": lambda: _grid("rub.offset_y_m", _um(0.0, 2.6, 0.05), "damping.ratio", ZETAS),
+    # the same with modal damping (every mode zeta)
+    "offset_zeta_modal": lambda: _grid("rub.offset_y_m", _um(0.0, 2.6, 0.05), "damping.ratio", ZETAS,
+                                       fixed={"damping.form": "modal"}),
+    # finer offsets around the first period doubling
+    "offset_fine_zeta": lambda: _grid("rub.offset_y_m", _um(0.40, 0.90, 0.01), "damping.ratio", ZETAS),
+    # contact damping x offset at zeta = 2 % and 1 %
+    "offset_cs_z2": lambda: _grid("rub.offset_y_m", _um(0.0, 2.6, 0.05), "rub.contact_damping_n_s_m", CS,
+                                  fixed={"damping.ratio": 0.02}),
+    "offset_cs_z1": lambda: _grid("rub.offset_y_m", _um(0.0, 2.6, 0.05), "rub.contact_damping_n_s_m", CS,
+                                  fixed={"damping.ratio": 0.01}),
+    # the period-doubling branch at higher damping, and the period-2 island at low damping
+    "offset_zeta_high": lambda: _grid("rub.offset_y_m", _um(0.60, 1.20, 0.01), "damping.ratio",
+                                      [0.025, 0.03, 0.035, 0.04, 0.05, 0.06]),
+    "offset_zeta_island": lambda: _grid("rub.offset_y_m", _um(0.56, 0.68, 0.005), "damping.ratio",
+                                        [0.003, 0.00325, 0.0035, 0.00375, 0.004]),
+}
+
+MAP_TITLES = {
+    "offset_zeta_rayleigh": "stator offset x Rayleigh damping ratio (reduced model, paper step)",
+    "offset_zeta_modal": "stator offset x modal damping ratio (reduced model, paper step)",
+    "offset_fine_zeta": "stator offset (0.01 um steps) x Rayleigh damping ratio (reduced model)",
+    "offset_zeta_high": "stator offset x Rayleigh damping ratio 2.5-6 % (reduced model)",
+    "offset_zeta_island": "stator offset x Rayleigh damping ratio 0.3-0.4 % (reduced model)",
+    "offset_cs_z2": "stator offset x contact damping c_s, Rayleigh zeta = 2 % (reduced model)",
+    "offset_cs_z1": "stator offset x contact damping c_s, Rayleigh zeta = 1 % (reduced model)",
+}
+
+
+def load_map(path) -> list[dict]:
+    """The records of a ``.jsonl`` map file (one JSON object a line)."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+
+
+def _key(point: dict) -> str:
+    return json.dumps(point, sort_keys=True)
+
+
+def run_map(name: str, out_dir, workers: int | None = 2, progress: bool = True) -> list[dict]:
+    """Evaluate the points of map ``name`` not yet in ``out_dir/name.jsonl``; returns all its records."""
+    from rotor_hht.engine import run_batches
+    spec = map_points(name)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / f"{name}.jsonl"
+    done = {_key(r["point"]) for r in load_map(path)}
+    todo = [p for p in spec["points"] if _key(p) not in done]
+    if todo:
+        with path.open("a", encoding="utf-8") as fh:
+            def store(first, recs):
+                for r in recs:
+                    fh.write(json.dumps(r) + "\n")
+                fh.flush()
+            run_batches(evaluate_batch, todo, workers=workers, batch_size=max(1, min(8, len(todo) // 8 or 1)),
+                        progress=progress, desc=name, on_batch=store)
+    want = {_key(p) for p in spec["points"]}
+    return [r for r in load_map(path) if _key(r["point"]) in want]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rotor_hht.studies.rub_regime", description=__doc__.split("\n")[0])
+    ap.add_argument("--out", required=True, help="directory of the map records (<map>.jsonl)")
+    ap.add_argument("--maps", default=",".join(MAPS), help="comma-separated map names (default: all)")
+    ap.add_argument("--workers", type=int, default=2, help="Dask worker processes; 0 = serial (default 2)")
+    ap.add_argument("--figures", default=None, help="also draw the figures into this directory")
+    ap.add_argument("--no-run", action="store_true", help="only draw figures from stored records")
+    args = ap.parse_args(argv)
+    names = [n for n in args.maps.split(",") if n]
+    for n in names:
+        if n not in MAPS:
+            print(f"error: --maps: {n!r} is not a map; allowed: {', '.join(MAPS)}", file=sys.stderr)
+            return 2
+    if not args.no_run:
+        for n in names:
+            recs = run_map(n, args.out, workers=args.workers)
+            per = [r.get("period", -1) for r in recs]
+            print(f"{n}: {len(recs)} points; period 1: {per.count(1)}, 2: {per.count(2)}, "
+                  f"other: {sum(1 for p in per if p > 2)}, none: {per.count(0)}, errors: {per.count(-1)}")
+    if args.figures:
+        from rotor_hht.studies.rub_regime_figures import draw_all
+        for path in draw_all(args.out, args.figures, names):
+            print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

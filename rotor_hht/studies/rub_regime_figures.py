@@ -1,0 +1,141 @@
+"""Figures of the rub-regime maps: bifurcation diagrams and periodicity maps (matplotlib, Agg).
+
+* ``bifurcation_<map>.png``: the Poincare samples of the vertical disc displacement
+  (one per revolution, every recorded revolution) against the map's x parameter;
+  one panel per value of the map's y parameter. One dot per revolution: a
+  period-p point shows p dots, a non-periodic one a vertical smear.
+* ``periodicity_<map>.png``: the period (1, 2, 3, 4, 5-8, none) on the (x, y) grid
+  and, beside it, the 1/2X / 1X ratio of the vertical response, with the 5 % line.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["LABELS", "axis_value", "bifurcation", "periodicity", "draw_all"]
+
+LABELS = {
+    "rub.offset_y_m": ("stator offset above the bearing line [um]", 1e6),
+    "damping.ratio": ("damping ratio zeta [%]", 100.0),
+    "rub.contact_damping_n_s_m": ("contact damping c_s [N s/m]", 1.0),
+    "speed_hz": ("speed [Hz]", 1.0),
+    "rub.clearance_m": ("clearance [um]", 1e6),
+    "interference_m": ("nominal interference of the rub-free orbit [um]", 1e6),
+    "integration.steps_per_degree": ("steps per degree", 1.0),
+}
+
+PERIOD_CLASSES = [(1, "1", "#3b75af"), (2, "2", "#d62728"), (3, "3", "#9467bd"), (4, "4", "#ff7f0e"),
+                  (5, "5-8", "#e6c229"), (0, "none <= 8", "#bbbbbb"), (-1, "error", "#000000")]
+
+
+def axis_value(rec: dict, name: str):
+    if name == "interference_m":
+        return rec["interference_m"]
+    from rotor_hht.studies.rub_regime import BASE
+    ch = rec["point"]["changes"]
+    return ch.get(name, BASE.get(name))
+
+
+def _scaled(name, v):
+    return v * LABELS.get(name, (name, 1.0))[1]
+
+
+def _label(name):
+    return LABELS.get(name, (name, 1.0))[0]
+
+
+def _pclass(rec) -> int:
+    if "error" in rec:
+        return -1
+    p = rec["period"]
+    return min(5, p)
+
+
+def bifurcation(recs: list[dict], x: str, y: str | None, title: str, path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    groups = sorted({axis_value(r, y) for r in recs}) if y else [None]
+    fig, axes = plt.subplots(len(groups), 1, figsize=(8, 1.9 * len(groups) + 0.8), sharex=True, squeeze=False)
+    for ax, g in zip(axes[:, 0], groups):
+        sel = [r for r in recs if (y is None or axis_value(r, y) == g) and "error" not in r]
+        for r in sel:
+            pts = np.asarray(r["poincare_y_m"]) * 1e6
+            col = {c: k for c, _, k in PERIOD_CLASSES}[_pclass(r)]
+            ax.plot(np.full(len(pts), _scaled(x, axis_value(r, x))), pts, ".", ms=1.6, color=col)
+        if y:
+            ax.set_title(f"{_label(y)} = {_scaled(y, g):g}", fontsize=8, loc="left")
+        ax.set_ylabel("y at 0 deg [um]", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel(_label(x))
+    handles = [plt.Line2D([], [], ls="", marker="o", color=c, label=f"period {t}") for _, t, c in PERIOD_CLASSES[:-1]]
+    fig.legend(handles=handles, loc="upper right", fontsize=7, ncol=6)
+    fig.suptitle(title, fontsize=9, x=0.02, ha="left")
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def periodicity(recs: list[dict], x: str, y: str, title: str, path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    xs = sorted({axis_value(r, x) for r in recs})
+    ys = sorted({axis_value(r, y) for r in recs})
+    P = np.full((len(ys), len(xs)), np.nan)
+    H = np.full((len(ys), len(xs)), np.nan)
+    order = [c for c, _, _ in PERIOD_CLASSES]
+    for r in recs:
+        i, j = ys.index(axis_value(r, y)), xs.index(axis_value(r, x))
+        P[i, j] = order.index(_pclass(r))
+        if "error" not in r:
+            H[i, j] = 100 * r["half_x_ratio"]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.2))
+    cmap = ListedColormap([c for _, _, c in PERIOD_CLASSES])
+    X = [_scaled(x, v) for v in xs]
+    Y = np.arange(len(ys))
+    m = a1.pcolormesh(X, Y, P, cmap=cmap, norm=BoundaryNorm(np.arange(len(order) + 1) - 0.5, len(order)),
+                      shading="nearest")
+    cb = fig.colorbar(m, ax=a1, ticks=range(len(order)))
+    cb.ax.set_yticklabels([f"period {t}" for _, t, _ in PERIOD_CLASSES], fontsize=7)
+    m2 = a2.pcolormesh(X, Y, H, cmap="magma", vmin=0, vmax=max(10.0, np.nanmax(H) if np.isfinite(H).any() else 10),
+                       shading="nearest")
+    fig.colorbar(m2, ax=a2, label="1/2X / 1X [%]")
+    if np.isfinite(H).any() and len(xs) > 1 and len(ys) > 1:
+        a2.contour(X, Y, np.nan_to_num(H), levels=[5.0], colors="cyan", linewidths=0.8)
+    for a in (a1, a2):
+        a.set_xlabel(_label(x))
+        a.set_yticks(Y)
+        a.set_yticklabels([f"{_scaled(y, v):g}" for v in ys], fontsize=7)
+        a.set_ylabel(_label(y))
+    a1.set_title("period of the vertical response (revolutions)", fontsize=9)
+    a2.set_title("1/2X / 1X of the vertical response (cyan: 5 %)", fontsize=9)
+    fig.suptitle(title, fontsize=9, x=0.02, ha="left")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def draw_all(data_dir, fig_dir, names) -> list[Path]:
+    from rotor_hht.studies.rub_regime import MAP_TITLES, load_map, map_points
+    data_dir, fig_dir = Path(data_dir), Path(fig_dir)
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    out = []
+    for n in names:
+        spec = map_points(n)
+        recs = load_map(data_dir / f"{n}.jsonl")
+        if not recs:
+            continue
+        title = f"{n}: {MAP_TITLES.get(n, '')}"
+        x, y = spec.get("plot_x", spec["x"]), spec["y"]
+        out.append(bifurcation(recs, x, y, title, fig_dir / f"bifurcation_{n}.png"))
+        if y:
+            out.append(periodicity(recs, x, y, title, fig_dir / f"periodicity_{n}.png"))
+    return out

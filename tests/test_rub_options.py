@@ -1,0 +1,145 @@
+"""Open-parameter options of issue 13: modal damping, contact damping, the dense full-order path."""
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import eig, eigh
+from scipy.optimize import brentq
+
+from rotor_sim_node.model.assembly import assemble
+from rotor_sim_node.model.config import ConfigError, preset
+from rotor_sim_node.model.newmark import FullIntegrator
+from rotor_sim_node.model.rub import rub_force, rub_force_py, rub_params
+
+
+@pytest.mark.parametrize("path, value, allowed", [
+    ("damping.form", "viscous", "one of 'rayleigh', 'modal'"),
+    ("rub.contact_damping_n_s_m", -1.0, ">= 0"),
+    ("rub.contact_damping_n_s_m", float("nan"), "finite"),
+])
+def test_bad_values_are_one_clear_error(path, value, allowed):
+    with pytest.raises(ConfigError) as err:
+        preset("paper", "rub").replace(**{path: value})
+    assert path in str(err.value) and allowed in str(err.value)
+
+
+def test_modal_damping_gives_every_mode_the_ratio():
+    """Phi^T C Phi = diag(2 zeta w_i), and the damped eigenvalues have -Re/|lambda| = zeta (no spin)."""
+    z = 0.013
+    cfg = preset("paper", "healthy").replace(**{"damping.form": "modal", "damping.ratio": z})
+    s = assemble(cfg)
+    lam, phi = eigh(s.K, s.M)
+    w = np.sqrt(lam)
+    modal = phi.T @ s.C @ phi
+    assert np.allclose(np.diag(modal), 2 * z * w, rtol=1e-8)
+    assert np.max(np.abs(modal - np.diag(np.diag(modal)))) < 1e-8 * np.max(2 * z * w)
+    n = s.n
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(s.M, s.K), -np.linalg.solve(s.M, s.C)]])
+    ev = eig(A, right=False)
+    ev = ev[ev.imag > 0]
+    low = ev[np.argsort(np.abs(ev))][:20]
+    assert np.allclose(-low.real / np.abs(low), z, rtol=1e-6)
+
+
+def test_rayleigh_is_the_default_and_unchanged():
+    cfg = preset("paper", "healthy")
+    assert cfg.damping.form == "rayleigh"
+    s = assemble(cfg)
+    a, b = cfg.damping.coefficients()
+    assert np.array_equal(s.C, a * s.M + b * s.K)
+
+
+def test_dense_kernel_equals_banded_kernel():
+    """The dense path (used with modal damping) runs the same scheme: same answer to round-off."""
+    cfg = preset("paper", "rub").replace(**{"rub.offset_y_m": 1.0e-6})
+    band, dense = FullIntegrator(cfg), FullIntegrator(cfg, dense=True)
+    assert dense.dense and not band.dense
+    a, b = band.advance(120), dense.advance(120)
+    assert a[:, 3].any()                                     # it did touch the stator
+    for col in range(3):
+        scale = np.max(np.abs(a[:, col] - a[:, col].mean())) or 1.0
+        assert np.max(np.abs(a[:, col] - b[:, col])) < 1e-9 * scale + 1e-18
+    assert np.array_equal(a[:, 3], b[:, 3])
+
+
+def test_modal_damping_full_and_reduced_agree():
+    from rotor_sim_node.model.simulate import run
+    cfg = preset("paper", "healthy").replace(**{"damping.form": "modal", "damping.ratio": 0.02,
+                                                "integration.warmup_revolutions": 0})
+    f, r = run(cfg, 0.5, model="full"), run(cfg, 0.5, model="reduced")
+    y = f.lateral_y_m - f.lateral_y_m.mean()
+    assert np.max(np.abs(f.lateral_y_m - r.lateral_y_m)) < 1e-3 * np.max(np.abs(y))
+
+
+def _p(cs, mu=0.2):
+    cfg = preset("paper", "rub").replace(**{"rub.offset_y_m": 0.0, "rub.offset_z_m": 0.0,
+                                            "rub.contact_damping_n_s_m": cs, "rub.friction": mu})
+    return rub_params(cfg)
+
+
+def test_contact_damping_law_and_no_pull():
+    p = _p(3000.0)
+    rng = np.random.default_rng(7)
+    out = np.zeros(5)
+    pulled = 0
+    for _ in range(400):
+        ang = rng.uniform(0, 2 * math.pi)
+        e = p[0] * (1 + rng.uniform(1e-5, 1e-2))
+        y, z = e * math.cos(ang), e * math.sin(ang)
+        yd, zd = rng.normal(scale=0.3, size=2)
+        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, p)
+        contact = rub_force(y, z, yd, zd, p, out)
+        assert np.allclose(out, (fy, fz, mx, pen, fn), rtol=1e-9, atol=1e-12)
+        edot = (y * yd + z * zd) / e
+        law = p[1] * (e - p[0]) + p[8] * edot
+        assert fn >= 0.0
+        if law > 0:
+            assert contact and fn == pytest.approx(law)
+            assert np.array([fy, fz]) @ np.array([y, z]) / e == pytest.approx(-fn)
+        else:
+            pulled += 1
+            assert not contact and (fy, fz, mx, fn) == (0.0, 0.0, 0.0, 0.0)
+    assert pulled > 20                                        # the clip was exercised
+
+
+def test_zero_contact_damping_is_the_elastic_law():
+    p0, p1 = _p(0.0), _p(0.0)
+    p1[8] = 0.0
+    y, z, yd, zd = p0[0] * 1.003, 1e-7, -0.4, 0.2
+    assert rub_force_py(y, z, yd, zd, p0)[4] == pytest.approx(p0[1] * (math.hypot(y, z) - p0[0]))
+
+
+def test_contact_damping_restitution_matches_closed_form():
+    """A mass m hitting the stator (no friction) at speed v0 with k_s and c_s: the Kelvin-Voigt
+    contact ends when k x + c x' = 0, i.e. when x'' = 0; with x = v0/wd e^(-z wn t) sin(wd t)
+    the rebound speed is |x'(t*)| at the first t* > 0 with x''(t*) = 0 (closed form)."""
+    m, cs = 6.0, 9000.0
+    p = _p(cs, mu=0.0)
+    k = p[1]
+    wn = math.sqrt(k / m)
+    zeta = cs / (2 * math.sqrt(k * m))
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    v0 = 2e-3
+
+    def xd(t):
+        return v0 * math.exp(-zeta * wn * t) * (math.cos(wd * t) - zeta * wn / wd * math.sin(wd * t))
+
+    def xdd(t, h=1e-9):
+        return (xd(t + h) - xd(t - h)) / (2 * h)
+    t_star = brentq(xdd, 0.3 * math.pi / wd, 1.0 * math.pi / wd)
+    expected = -xd(t_star) / v0
+    # integrate the disc alone along -y onto the stator with rub_force (velocity Verlet, tiny steps)
+    dt = 1e-8
+    y, v = -p[0], -v0
+    out = np.zeros(5)
+    for _ in range(int(3 * math.pi / wn / dt)):
+        rub_force(y, 0.0, v, 0.0, p, out)
+        a = out[0] / m
+        v_half = v + 0.5 * dt * a
+        y += dt * v_half
+        rub_force(y, 0.0, v_half, 0.0, p, out)
+        v = v_half + 0.5 * dt * out[0] / m
+        if y > -p[0] and v > 0:
+            break
+    assert v / v0 == pytest.approx(expected, rel=2e-3)
+    assert 0.5 < expected < 1.0                               # energy is lost, not all of it
