@@ -22,9 +22,10 @@
       axial: drive
       torsional: drive
     damping:
-      ratio: 0.02
+      ratio: 0.0035
       f1_hz: 43.9
       f2_hz: 95.4
+      form: rayleigh
     gravity:
       model: disc
       g_m_s2: 9.81
@@ -46,12 +47,13 @@
       clearance_m: 0.000107
       stator_stiffness_n_m: 350000000.0
       friction: 0.2
-      offset_y_m: 5.0e-07
+      offset_y_m: 6.1e-07
       offset_z_m: 0.0
+      contact_damping_n_s_m: 0.0
     integration:
       gamma: 0.5
       beta: 0.25
       steps_per_degree: 50
-      warmup_revolutions: 20.0
+      warmup_revolutions: 100.0
       model: full
       n_modes: 12

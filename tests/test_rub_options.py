@@ -49,16 +49,20 @@ def test_rayleigh_is_the_default_and_unchanged():
     assert np.array_equal(s.C, a * s.M + b * s.K)
 
 
-def test_dense_kernel_equals_banded_kernel():
-    """The dense path (used with modal damping) runs the same scheme: same answer to round-off."""
-    cfg = preset("paper", "rub").replace(**{"rub.offset_y_m": 1.0e-6})
+@pytest.mark.parametrize("case, rtol", [("crack", 1e-7), ("rub", 1e-6)])
+def test_dense_kernel_equals_banded_kernel(case, rtol):
+    """The dense path (used with modal damping) runs the same scheme: the same answer up to the
+    round-off the two solves accumulate over 6000 steps (S^-1 products vs band LU; 2e-8 of the
+    dynamic response for the crack, more through the stiff contact's sensitivity with rub)."""
+    cfg = preset("paper", case).replace(**{"rub.offset_y_m": 1.0e-6})
     band, dense = FullIntegrator(cfg), FullIntegrator(cfg, dense=True)
     assert dense.dense and not band.dense
     a, b = band.advance(120), dense.advance(120)
-    assert a[:, 3].any()                                     # it did touch the stator
+    if case == "rub":
+        assert a[:, 3].any()                                 # it did touch the stator
     for col in range(3):
-        scale = np.max(np.abs(a[:, col] - a[:, col].mean())) or 1.0
-        assert np.max(np.abs(a[:, col] - b[:, col])) < 1e-9 * scale + 1e-18
+        scale = np.max(np.abs(a[:, col] - a[:, col].mean()))
+        assert np.max(np.abs(a[:, col] - b[:, col])) < rtol * scale
     assert np.array_equal(a[:, 3], b[:, 3])
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["BASE", "MAPS", "warmup_revolutions", "evaluate_point", "evaluate_batch", "map_points",
-           "run_map", "load_map", "MAP_TITLES", "interference_m", "main"]
+           "run_map", "load_map", "MAP_TITLES", "format_point", "PRESET", "interference_m", "main"]
 
 #: Mapped fields at their values on main before issue 13 (the paper's stated values where it gives any).
 BASE = {
@@ -102,7 +102,8 @@ def evaluate_point(point: dict) -> dict:
     cfg = _cfg(point)
     rec = {"point": point, "warmup_revolutions": cfg.integration.warmup_revolutions}
     try:
-        res = run(cfg, int(point.get("revolutions", 32)), model=point.get("model", "reduced"))
+        res = run(cfg, int(point.get("revolutions", 32)), model=point.get("model", "reduced"),
+                  initial=point.get("initial", "steady"))
         rec.update(summary(res))
     except Exception as exc:          # noqa: BLE001 - a diverged point is a result of the map
         rec["error"] = f"{type(exc).__name__}: {exc}"
@@ -116,7 +117,7 @@ def evaluate_batch(points: list) -> list:
     return [evaluate_point(p) for p in points]
 
 
-def _grid(xname, xs, yname=None, ys=(None,), fixed=None, **opts):
+def _grid(xname, xs, yname=None, ys=(None,), fixed=None, plot_x=None, **opts):
     pts = []
     for yv in ys:
         for xv in xs:
@@ -125,7 +126,7 @@ def _grid(xname, xs, yname=None, ys=(None,), fixed=None, **opts):
             if yname is not None:
                 ch[yname] = float(yv) if not isinstance(yv, str) else yv
             pts.append({"changes": ch, **opts})
-    return {"x": xname, "y": yname, "points": pts}
+    return {"x": xname, "y": yname, "plot_x": plot_x or xname, "points": pts}
 
 
 def _um(a, b, step):
@@ -135,6 +136,8 @@ def _um(a, b, step):
 ZETAS = [0.0025, 0.0035, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03]
 #: contact damping c_s [N s/m]; c_s / (2 sqrt(k_s m_disc)) = 0, 1.1, 2.7, 5.5, 11, 22 %
 CS = [0.0, 1000.0, 2500.0, 5000.0, 10000.0, 20000.0]
+#: speeds within +-5 % of the paper's 14.64 Hz
+SPEEDS = [round(14.64 * (1 + k / 100), 4) for k in range(-5, 6)]
 
 
 def map_points(name: str) -> dict:
@@ -162,7 +165,59 @@ MAPS = {
                                       [0.025, 0.03, 0.035, 0.04, 0.05, 0.06]),
     "offset_zeta_island": lambda: _grid("rub.offset_y_m", _um(0.56, 0.68, 0.005), "damping.ratio",
                                         [0.003, 0.00325, 0.0035, 0.00375, 0.004]),
+    # speed within +-5 % of 14.64 Hz x offset
+    "offset_speed_z2": lambda: _grid("rub.offset_y_m", _um(0.3, 1.6, 0.025), "speed_hz", SPEEDS,
+                                     fixed={"damping.ratio": 0.02}),
+    "offset_speed_z035": lambda: _grid("rub.offset_y_m", _um(0.45, 0.85, 0.01), "speed_hz", SPEEDS,
+                                       fixed={"damping.ratio": 0.0035}),
+    # the first period-doubling bubble, finely
+    "offset_zeta_bubble": lambda: _grid("rub.offset_y_m", _um(0.70, 0.80, 0.0025), "damping.ratio",
+                                        [0.02, 0.0225, 0.025, 0.0275, 0.03, 0.035, 0.04]),
+    "offset_cs_z035": lambda: _grid("rub.offset_y_m", _um(0.50, 0.75, 0.01), "rub.contact_damping_n_s_m", CS,
+                                    fixed={"damping.ratio": 0.0035}),
+    # coexistence: the island started from rest at the static equilibrium instead of the unbalance orbit
+    "island_static": lambda: _grid("rub.offset_y_m", _um(0.56, 0.68, 0.005), "damping.ratio",
+                                   [0.003, 0.00325, 0.0035, 0.00375, 0.004], initial="static"),
+    # the same interference reached by the clearance and by the gravity model instead of the offset
+    "clearance_z035": lambda: _grid("rub.clearance_m", [1.07e-4 - o + PRESET_OFFSET for o in _um(0.40, 0.90, 0.01)],
+                                    fixed={"damping.ratio": 0.0035, "rub.offset_y_m": PRESET_OFFSET},
+                                    plot_x="interference_m"),
+    "gravity_full_z035": lambda: _grid("rub.offset_y_m", [o + _full_gravity_shift() for o in _um(0.40, 0.90, 0.01)],
+                                       fixed={"damping.ratio": 0.0035, "gravity.model": "full"},
+                                       plot_x="interference_m"),
+    "offset_z035": lambda: _grid("rub.offset_y_m", _um(0.40, 0.90, 0.01), fixed={"damping.ratio": 0.0035},
+                                 plot_x="interference_m"),
+    # the preset under the model order, the step, the mode count and the start
+    "preset_numerics": lambda: {"x": "variant", "y": None, "figure": False, "points": _preset_variants()},
 }
+
+#: The preset's choice (rotor_sim_node.model.config._paper); the numerics map runs exactly these.
+PRESET = {"damping.ratio": 0.0035, "rub.offset_y_m": 0.61e-6}
+PRESET_OFFSET = PRESET["rub.offset_y_m"]
+
+
+def _full_gravity_shift() -> float:
+    """Static disc deflection with the full self-weight minus that with the disc weight (< 0: lower)."""
+    from rotor_sim_node.model.assembly import V, assemble
+    from rotor_sim_node.model.config import preset
+    ys = []
+    for g in ("full", "disc"):
+        s = assemble(preset("paper", "rub").replace(**{"gravity.model": g}))
+        ys.append(np.linalg.solve(s.K, s.F_gravity)[s.index(s.cfg.disc.node, V)])
+    return float(ys[0] - ys[1])
+
+
+def _preset_variants() -> list[dict]:
+    pts = []
+    for model in ("reduced", "full"):
+        for spd in (50, 100, 200):
+            pts.append({"changes": dict(PRESET), "model": model, "steps_per_degree": spd})
+    for nm in (8, 16, 24):
+        pts.append({"changes": {**PRESET, "integration.n_modes": nm}, "model": "reduced"})
+    for model in ("reduced", "full"):
+        pts.append({"changes": dict(PRESET), "model": model, "initial": "static"})
+    return pts
+
 
 MAP_TITLES = {
     "offset_zeta_rayleigh": "stator offset x Rayleigh damping ratio (reduced model, paper step)",
@@ -170,9 +225,31 @@ MAP_TITLES = {
     "offset_fine_zeta": "stator offset (0.01 um steps) x Rayleigh damping ratio (reduced model)",
     "offset_zeta_high": "stator offset x Rayleigh damping ratio 2.5-6 % (reduced model)",
     "offset_zeta_island": "stator offset x Rayleigh damping ratio 0.3-0.4 % (reduced model)",
+    "offset_speed_z2": "stator offset x speed (+-5 %), Rayleigh zeta = 2 % (reduced model)",
+    "offset_speed_z035": "stator offset x speed (+-5 %), Rayleigh zeta = 0.35 % (reduced model)",
+    "offset_zeta_bubble": "the first period-doubling bubble: stator offset (2.5 nm steps) x zeta (reduced model)",
+    "offset_cs_z035": "stator offset x contact damping c_s, Rayleigh zeta = 0.35 % (reduced model)",
+    "island_static": "the island of offset_zeta_island started from rest (static equilibrium)",
+    "clearance_z035": "clearance instead of the offset (zeta = 0.35 %, reduced model)",
+    "gravity_full_z035": "full self-weight, stator lowered by the extra sag (zeta = 0.35 %, reduced model)",
+    "offset_z035": "stator offset, zeta = 0.35 % (reduced model)",
+    "preset_numerics": "the preset: model order, step, modes kept, initial state",
     "offset_cs_z2": "stator offset x contact damping c_s, Rayleigh zeta = 2 % (reduced model)",
     "offset_cs_z1": "stator offset x contact damping c_s, Rayleigh zeta = 1 % (reduced model)",
 }
+
+
+def format_point(r: dict) -> str:
+    """One line: the point's settings, period, mismatches, 1/2X, contact fraction and last spans."""
+    pt = r["point"]
+    ch = {k: v for k, v in pt.get("changes", {}).items() if k not in PRESET or PRESET[k] != v}
+    head = (f"{pt.get('model', 'reduced'):7s} steps/deg {pt.get('steps_per_degree', 50):3d} "
+            f"start {pt.get('initial', 'steady'):6s} {ch or ''}")
+    if "error" in r:
+        return f"{head}: {r['error']}"
+    return (f"{head}: period {r['period']}, 1 rev apart {r['mismatch'][0]:.3g}, 2 revs apart "
+            f"{r['mismatch'][1]:.2g} (of the rms), 1/2X {100 * r['half_x_ratio']:.2f} % of 1X, contact "
+            f"{100 * r['contact_fraction']:.2f} %, spans {r['spans_deg']}")
 
 
 def load_map(path) -> list[dict]:
@@ -227,6 +304,9 @@ def main(argv=None) -> int:
             per = [r.get("period", -1) for r in recs]
             print(f"{n}: {len(recs)} points; period 1: {per.count(1)}, 2: {per.count(2)}, "
                   f"other: {sum(1 for p in per if p > 2)}, none: {per.count(0)}, errors: {per.count(-1)}")
+            if map_points(n).get("figure", True) is False:
+                for r in recs:
+                    print("  " + format_point(r))
     if args.figures:
         from rotor_hht.studies.rub_regime_figures import draw_all
         for path in draw_all(args.out, args.figures, names):

@@ -131,11 +131,43 @@ def draw_all(data_dir, fig_dir, names) -> list[Path]:
     for n in names:
         spec = map_points(n)
         recs = load_map(data_dir / f"{n}.jsonl")
-        if not recs:
+        if not recs or spec.get("figure", True) is False:
             continue
         title = f"{n}: {MAP_TITLES.get(n, '')}"
         x, y = spec.get("plot_x", spec["x"]), spec["y"]
         out.append(bifurcation(recs, x, y, title, fig_dir / f"bifurcation_{n}.png"))
         if y:
             out.append(periodicity(recs, x, y, title, fig_dir / f"periodicity_{n}.png"))
+    eq = [(n, load_map(data_dir / f"{n}.jsonl")) for n in EQUIVALENCE]
+    if all(r for _, r in eq) and any(n in names for n in EQUIVALENCE):
+        out.append(equivalence(eq, fig_dir / "equivalence_offset_clearance_gravity.png"))
     return out
+
+
+EQUIVALENCE = ("offset_z035", "clearance_z035", "gravity_full_z035")
+
+
+def equivalence(maps: list, path) -> Path:
+    """Poincare samples against the nominal interference for maps that reach it by different fields."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(len(maps), 1, figsize=(8, 2.2 * len(maps) + 0.6), sharex=True, squeeze=False)
+    colours = {c: k for c, _, k in PERIOD_CLASSES}
+    for ax, (name, recs) in zip(axes[:, 0], maps):
+        for r in recs:
+            if "error" in r:
+                continue
+            pts = (np.asarray(r["poincare_y_m"]) - r["y_mean_m"]) * 1e6
+            ax.plot(np.full(len(pts), r["interference_m"] * 1e6), pts, ".", ms=1.6, color=colours[_pclass(r)])
+        ax.set_title(name, fontsize=8, loc="left")
+        ax.set_ylabel("y(0) - mean y [um]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel(_label("interference_m"))
+    fig.suptitle("same interference by stator offset, clearance or gravity model + offset: same regime",
+                 fontsize=9, x=0.02, ha="left")
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -145,16 +145,17 @@ class Damping:
       2010, §3.6); ``f1_hz``, ``f2_hz`` are then unused. C is dense: the full-order
       model then takes its dense Newmark path (slower; the reduced model is unaffected).
 
-    The paper gives no damping. Default: Rayleigh, zeta = 2 % at the first bending
-    (43.9 Hz) and the first torsional (95.4 Hz) natural frequencies, within the
-    1-5 % usual for a steel shaft on rolling-element bearings (e.g. Friswell et al.,
-    *Dynamics of Rotating Machines*, 2010, §3.6 and §5.3 use proportional damping of
-    this order). With 2 % the torsional ring (95.4 Hz) after a rub contact loses 45 %
-    of its amplitude per revolution at 14.64 Hz, with 1 % only 26 %. ``ratio = 0``
-    makes the model undamped. The ``paper`` preset sets its own ratio (see _paper).
+    The paper gives no damping. Default: Rayleigh, zeta = 0.35 % at the first bending
+    (43.9 Hz) and the first torsional (95.4 Hz) natural frequencies: a lightly damped
+    steel rotor on rigid bearings (no bearing damping; material and joint damping
+    only, typically 0.1-1 %). It is the damping at which the paper's rub case is
+    period-2 with 1/2X above 5 % of 1X (issue 13; maps in docs/rub_regime.md): at
+    1-3 % the rub case is period-1 or non-periodic at almost every stator offset.
+    The torsional ring (95.4 Hz) then loses 13 % of its amplitude per revolution at
+    14.64 Hz. ``ratio = 0`` makes the model undamped.
     """
 
-    ratio: float = 0.02
+    ratio: float = 0.0035
     f1_hz: float = 43.9
     f2_hz: float = 95.4
     form: str = "rayleigh"
@@ -262,6 +263,9 @@ class Integration:
     """Newmark-beta settings and the model order.
 
     ``steps_per_degree``: integration steps per degree of shaft rotation (paper: 50).
+    ``warmup_revolutions``: integrated and discarded before the first sample; 100 is
+    6.6 time constants 1/(zeta w_1) of the first bending mode at the default damping
+    (15 revolutions each at 14.64 Hz), so transients are down to 0.14 %.
     ``model``: "full" (all FE DOFs) or "reduced" (modal truncation plus static
     correction at the disc and the crack element, spec issue 2; needs gamma = 1/2,
     beta = 1/4). ``n_modes``: complex mode pairs kept by the reduced model.
@@ -270,7 +274,7 @@ class Integration:
     gamma: float = 0.5
     beta: float = 0.25
     steps_per_degree: int = 50
-    warmup_revolutions: float = 20.0
+    warmup_revolutions: float = 100.0
     model: str = "full"
     n_modes: int = 12
 
@@ -342,14 +346,16 @@ CASES = ("healthy", "crack", "rub", "crack_rub")
 def _paper(case: str) -> RotorConfig:
     if case not in CASES:
         _fail("case", case, "one of " + ", ".join(CASES))
-    # Stator centre 0.5 um above the bearing centre line: with the disc weight only, sag plus
+    # Stator centre 0.61 um above the bearing centre line: with the disc weight only, sag plus
     # unbalance orbit reach 106.84 um, 0.16 um short of the stated clearance of 107 um, so a
-    # centred stator is never touched; 0.5 um (far inside any alignment tolerance) makes the rub
-    # and crack_rub cases rub intermittently near bottom dead centre (docs/rub-preset.md).
+    # centred stator is never touched. With 0.61 um (far inside any alignment tolerance) and the
+    # default damping (zeta = 0.35 %) the rub case is period-2 (1/2X 10.7 % of 1X), touching the
+    # stator in three short bounces per revolution near bottom dead centre, and crack_rub rubs
+    # longer; docs/model.md and docs/rub_regime.md give the maps behind the choice.
     return RotorConfig(
         gravity=Gravity(model="disc"),
         crack=Crack(enabled=case in ("crack", "crack_rub")),
-        rub=Rub(enabled=case in ("rub", "crack_rub"), offset_y_m=0.5e-6),
+        rub=Rub(enabled=case in ("rub", "crack_rub"), offset_y_m=0.61e-6),
     )
 
 

@@ -1,0 +1,102 @@
+"""The paper's rub is period-2 (issue 13): checked on the preset with plain numpy, independent of the maps.
+
+Poincare samples: the vertical disc displacement once per revolution, at shaft
+angle 0. Period-2 means that samples one revolution apart differ (by more than
+1 % of the lateral RMS, the RMS of y - mean) while samples two revolutions apart
+agree (within 0.1 %); the same holds for the whole waveform. The vertical FFT
+over an even number of revolutions then has a line at 1/2X, at least 5 % of 1X.
+Each is checked at the paper's step and with the step halved; the slow tests also
+quarter it and compare the reduced model with the full order.
+"""
+import numpy as np
+import pytest
+
+from rotor_sim_node.model.config import preset
+from rotor_sim_node.model.simulate import run
+
+REVS = 8
+
+
+def _run(steps_per_degree=50, model="full", revolutions=REVS):
+    cfg = preset("paper", "rub").replace(**{"integration.steps_per_degree": steps_per_degree})
+    return run(cfg, revolutions, model=model)
+
+
+def _poincare_checks(res):
+    y = res.lateral_y_m
+    rms = np.sqrt(np.mean((y - y.mean()) ** 2))
+    p = y[::360]                                      # shaft angle 0 of every revolution
+    assert len(p) == REVS
+    one = np.abs(p[1:] - p[:-1]) / rms
+    two = np.abs(p[2:] - p[:-2]) / rms
+    assert one.min() > 0.01, f"one revolution apart: min {one.min():.4f} of the lateral rms"
+    assert two.max() < 0.001, f"two revolutions apart: max {two.max():.2e} of the lateral rms"
+    rev = y.reshape(REVS, 360)
+    assert np.max(np.abs(rev[1:] - rev[:-1])) > 0.1 * rms         # the waveform alternates ...
+    assert np.max(np.abs(rev[2:] - rev[:-2])) < 0.001 * rms       # ... and repeats after two revolutions
+
+
+def _half_x(res):
+    y = res.lateral_y_m
+    spec = np.abs(np.fft.rfft(y - y.mean()))
+    assert len(y) == REVS * 360
+    return spec[REVS // 2] / spec[REVS]               # bins REVS/2 and REVS: 1/2X and 1X
+
+
+def _contact_every_revolution(res):
+    per_rev = res.contact.reshape(-1, 360)
+    assert per_rev.any(axis=1).all()                  # touches the stator in every revolution ...
+    assert per_rev.mean() < 0.25                      # ... for only part of it
+
+
+@pytest.fixture(scope="module")
+def paper_step():
+    return _run(50)
+
+
+@pytest.fixture(scope="module")
+def half_step():
+    return _run(100)
+
+
+def test_preset_is_period_2(paper_step):
+    _poincare_checks(paper_step)
+    _contact_every_revolution(paper_step)
+
+
+def test_preset_half_x_at_least_5_percent(paper_step):
+    assert _half_x(paper_step) >= 0.05
+
+
+def test_period_2_and_half_x_hold_when_the_step_is_halved(paper_step, half_step):
+    _poincare_checks(half_step)
+    _contact_every_revolution(half_step)
+    h1, h2 = _half_x(paper_step), _half_x(half_step)
+    assert h2 >= 0.05
+    assert abs(h2 - h1) < 0.05 * h1                   # the same 1/2X level (within 5 % of it)
+
+
+def test_spans_hold_when_the_step_is_halved(paper_step, half_step):
+    a, b = paper_step.contact.reshape(-1, 360), half_step.contact.reshape(-1, 360)
+    for ra, rb in zip(a, b):
+        ia, ib = np.flatnonzero(ra), np.flatnonzero(rb)
+        assert abs(ia[0] - ib[0]) <= 2 and abs(ia[-1] - ib[-1]) <= 2
+
+
+@pytest.mark.slow
+def test_period_2_and_half_x_hold_when_the_step_is_quartered(paper_step):
+    q = _run(200)
+    _poincare_checks(q)
+    assert abs(_half_x(q) - _half_x(paper_step)) < 0.05 * _half_x(paper_step)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("steps_per_degree", [50, 100, 200])
+def test_reduced_model_agrees_with_full_order(paper_step, steps_per_degree):
+    red = _run(steps_per_degree, model="reduced")
+    _poincare_checks(red)
+    assert abs(_half_x(red) - _half_x(paper_step)) < 0.05 * _half_x(paper_step)
+    a, b = paper_step.contact.reshape(-1, 360), red.contact.reshape(-1, 360)
+    for ra, rb in zip(a, b):
+        ia, ib = np.flatnonzero(ra), np.flatnonzero(rb)
+        assert abs(ia[0] - ib[0]) <= 2 and abs(ia[-1] - ib[-1]) <= 2
