@@ -54,10 +54,10 @@ def _simulate(args) -> int:
     cfg = config_from_args(args)
     if args.model:
         cfg = cfg.replace(**{"integration.model": args.model})
-    res = run(cfg, args.revolutions, progress=True)
     out = args.out
-    if not out.endswith(".npz"):
+    if not out.endswith(".npz"):         # checked before the (long) run
         raise ConfigError(f"--out = {out!r} is invalid: allowed a file name ending in .npz")
+    res = run(cfg, args.revolutions, progress=True)
     from pathlib import Path
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     np.savez(out, sample_rate_hz=res.sample_rate_hz, speed_hz=cfg.speed_hz, config_yaml=dump_yaml(cfg),

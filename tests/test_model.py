@@ -205,12 +205,14 @@ def test_steady_unbalance_response_matches_frequency_domain(model):
 
 
 def test_transient_from_rest_decays_to_harmonic():
-    cfg = preset().replace(**{"integration.warmup_revolutions": 60, "gravity.model": "off"})
+    # 11 time constants 1/(zeta w_1) of the first bending mode: the free transient is e^-11 of its start
+    base = preset()
+    tau_rev = base.speed_hz / (base.damping.ratio * 2 * math.pi * 43.9)
+    cfg = base.replace(**{"integration.warmup_revolutions": float(math.ceil(11 * tau_rev)), "gravity.model": "off"})
     res = run(cfg, 2, initial="static")
     Xv, _ = _harmonic_amplitude(cfg)
     w = 2 * math.pi * cfg.speed_hz
     y_expect = (Xv * np.exp(1j * w * res.time_s)).real
-    # zeta = 1 % at 43.9 Hz: after 60 revolutions (4.1 s) the free transient is e^-11 of its start
     assert np.max(np.abs(res.lateral_y_m - y_expect)) < 2e-3 * abs(Xv)
 
 

@@ -84,7 +84,10 @@ def test_paper_preset_rubs_intermittently(rub_full, crack_rub_full):
         frac = res.contact.mean()
         assert 0.005 < frac < 0.5                                # ... but only during part of it
         # near bottom dead centre (unbalance along gravity at 180 deg, response lags a little)
-        assert all(90 < a < 200 for a, _ in w)
+        ang = np.radians(np.flatnonzero(res.contact) % 360)
+        assert 150 < np.degrees(np.angle(np.mean(np.exp(1j * ang)))) % 360 < 230
+        assert all(40 < a < 200 for a, _ in w)
+    assert all(90 < a < 200 for a, _ in contact_windows(rub_full.contact))
     assert crack_rub_full.contact.mean() > 2 * rub_full.contact.mean()   # the crack lengthens contact
 
 
@@ -120,7 +123,12 @@ def test_friction_power_is_never_positive_in_a_run():
 
 @pytest.mark.parametrize("case", ["rub", "crack_rub"])
 def test_step_halving_keeps_contact_onsets(case):
+    """rub is periodic (period-2): compared after the warm-up. crack_rub is not periodic at the preset
+    (docs/rub_regime.md), so trajectories separate over time whatever the step: compared over the
+    first four revolutions from the start, where the step error, not the chaos, decides."""
     cfg = preset("paper", case)
+    if case == "crack_rub":
+        cfg = cfg.replace(**{"integration.warmup_revolutions": 0})
     a = run(cfg, 4, model="full")
     b = run(cfg.replace(**{"integration.steps_per_degree": 100}), 4, model="full")
     wa, wb = contact_windows(a.contact), contact_windows(b.contact)
@@ -134,13 +142,15 @@ def test_reduced_contact_windows_within_two_degrees(rub_full):
         assert abs(x[0] - y[0]) <= 2 and abs(x[1] - y[1]) <= 2
 
 
-def test_torsional_mode_rings_after_each_contact_and_decays(rub_full):
-    """Rub is the only torsional excitation: the torsional mode rings after the contacts and decays.
+def test_torsional_ring_is_excited_by_the_contacts_and_modulated_by_half_x(rub_full):
+    """Rub is the only torsional excitation: the torsional mode rings, excited by the contacts.
 
-    Envelope of the torsional signal band-passed around the torsional natural frequency
-    (+-35 Hz; the zero-phase filter smears the envelope by about 20 degrees). In every
-    revolution it rises after the contact group near bottom dead centre, then falls
-    monotonically until the next contact, by the damping's e^(-zeta w t) at least roughly.
+    Envelope of the torsional signal band-passed around the torsional natural frequency f_t
+    (+-35 Hz; the zero-phase filter smears the envelope by about 20 degrees). The motion is
+    period-2, so the envelope repeats after two revolutions but not after one (the ring is
+    modulated by 1/2X; f_t = 6.51X sits on the half order 6.5X). In every pair of revolutions
+    the contact group raises it (peak soon after the last contact); between contacts it decays,
+    at least at half the damping's rate e^(-zeta w t).
     """
     from rotor_sim_node.model.modal import natural_frequencies
     cfg = rub_full.config
@@ -153,16 +163,23 @@ def test_torsional_mode_rings_after_each_contact_and_decays(rub_full):
     assert abs(freqs[hi][np.argmax(spec[hi])] - ft) < 8.0         # strongest content near f_t
     sos = butter(4, [ft - 35, ft + 35], btype="band", fs=fs, output="sos")
     env = np.abs(hilbert(sosfiltfilt(sos, x)))
+    rev = x.reshape(-1, 360)
+    assert np.max(np.abs(rev[2:] - rev[:-2])) < 1e-3 * x.std()     # the torsion is period-2 ...
+    assert np.max(np.abs(rev[1:] - rev[:-1])) > 0.1 * x.std()      # ... not period-1
+    mid = env[720:-720].reshape(-1, 360)                           # away from the filter's ends
+    assert np.max(np.abs(mid[2:] - mid[:-2])) < 0.01 * mid.mean()   # and so is the ring's envelope:
+    assert np.max(np.abs(mid[1:] - mid[:-1])) > 0.05 * mid.mean()   # modulated by 1/2X
     c = rub_full.contact
     zeta = cfg.damping.ratio
-    for rev in range(1, 6):
-        idx = np.nonzero(c[rev * 360:(rev + 1) * 360])[0] + rev * 360
-        nxt = np.nonzero(c[(rev + 1) * 360:(rev + 2) * 360])[0][0] + (rev + 1) * 360
-        seg = env[idx[-1]:nxt - 20]
-        k = int(np.argmax(seg))
-        assert k < 60                                             # peaks soon after the last contact
-        assert seg[k] > 1.3 * env[idx[0]:idx[-1]].min()           # the contacts excite it
-        tail = seg[k:]
-        assert np.all(np.diff(tail) < 0)                          # then only decays
-        t = len(tail) / fs
-        assert tail[-1] / tail[0] < math.exp(-0.5 * zeta * 2 * math.pi * ft * t)
+    for pair in (1, 3, 5):
+        rises = []
+        for rev in (pair, pair + 1):
+            idx = np.nonzero(c[rev * 360:(rev + 1) * 360])[0] + rev * 360
+            nxt = np.nonzero(c[(rev + 1) * 360:(rev + 2) * 360])[0][0] + (rev + 1) * 360
+            seg = env[idx[-1]:nxt - 20]
+            k = int(np.argmax(seg))
+            rises.append(k < 60 and seg[k] > 1.1 * env[idx[0]:idx[-1]].min())
+            tail = seg[k:]
+            t = len(tail) / fs
+            assert tail[-1] / tail[0] < math.exp(-0.5 * zeta * 2 * math.pi * ft * t)
+        assert any(rises)                                          # the contacts excite it

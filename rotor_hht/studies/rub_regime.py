@@ -187,6 +187,9 @@ MAPS = {
                                        plot_x="interference_m"),
     "offset_z035": lambda: _grid("rub.offset_y_m", _um(0.40, 0.90, 0.01), fixed={"damping.ratio": 0.0035},
                                  plot_x="interference_m"),
+    # the crack_rub case over the rub case's island
+    "crack_rub_island": lambda: _grid("rub.offset_y_m", _um(0.59, 0.63, 0.005), "damping.ratio",
+                                      [0.003, 0.00325, 0.0035, 0.00375, 0.004], case="crack_rub"),
     # the preset under the model order, the step, the mode count and the start
     "preset_numerics": lambda: {"x": "variant", "y": None, "figure": False, "points": _preset_variants()},
 }
@@ -233,6 +236,7 @@ MAP_TITLES = {
     "clearance_z035": "clearance instead of the offset (zeta = 0.35 %, reduced model)",
     "gravity_full_z035": "full self-weight, stator lowered by the extra sag (zeta = 0.35 %, reduced model)",
     "offset_z035": "stator offset, zeta = 0.35 % (reduced model)",
+    "crack_rub_island": "the crack_rub case over the rub island: stator offset x zeta (reduced model)",
     "preset_numerics": "the preset: model order, step, modes kept, initial state",
     "offset_cs_z2": "stator offset x contact damping c_s, Rayleigh zeta = 2 % (reduced model)",
     "offset_cs_z1": "stator offset x contact damping c_s, Rayleigh zeta = 1 % (reduced model)",
