@@ -23,6 +23,7 @@
       torsional: drive
     damping:
       ratio: 0.0035
+      torsional_ratio: 0.02
       f1_hz: 43.9
       f2_hz: 95.4
       form: rayleigh

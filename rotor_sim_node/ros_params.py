@@ -59,8 +59,9 @@ _MODEL: dict[str, tuple[str, tuple | None, tuple | None]] = {
     "disc.radius_m": ("Disc radius [m] (rub friction arm)", _POS, None),
     "bearings.axial": ("Where the axial DOF is held", None, ("drive", "both", "none")),
     "bearings.torsional": ("Where torsion is held", None, ("drive", "both", "none")),
-    "damping.ratio": ("Damping ratio zeta: Rayleigh at f1_hz and f2_hz, or of every mode (modal); "
-                      "0 = undamped", (0.0, 1.0), None),
+    "damping.ratio": ("Damping ratio zeta of the lateral and axial motion: Rayleigh at f1_hz and f2_hz, "
+                      "or of every such mode (modal); 0 = undamped", (0.0, 1.0), None),
+    "damping.torsional_ratio": ("Damping ratio of the torsional motion (as damping.ratio)", (0.0, 1.0), None),
     "damping.f1_hz": ("First frequency where the Rayleigh damping ratio holds [Hz]", _POS, None),
     "damping.f2_hz": ("Second frequency where the Rayleigh damping ratio holds [Hz]", _POS, None),
     "damping.form": ("Damping form: rayleigh (C = aM + bK) or modal (every mode zeta)", None,

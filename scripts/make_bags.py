@@ -6,7 +6,7 @@
 
 Each bag is what ``rotor-hht record`` writes from the live ``rotor_sim_node`` of that case
 (``case:=<case>``, ``model:=reduced``, ``chunk_samples:=90``), without ROS: the same streaming
-simulator (:class:`rotor_sim_node.model.simulate.Stream`, reduced model, 20 revolutions of
+simulator (:class:`rotor_sim_node.model.simulate.Stream`, reduced model, the preset's 100 revolutions of
 warm-up discarded), the same wire format (``msgs_util.packing``), the same topics
 (``/rotor/vibration`` and ``/rotor/ground_truth``, ``std_msgs/msg/Float64MultiArray``) and
 the offered QoS the node publishes with (``rotor_sim_node.node.CHUNK_QOS``: RELIABLE,

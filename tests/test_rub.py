@@ -170,7 +170,7 @@ def test_torsional_ring_is_excited_by_the_contacts_and_modulated_by_half_x(rub_f
     assert np.max(np.abs(mid[2:] - mid[:-2])) < 0.01 * mid.mean()   # and so is the ring's envelope:
     assert np.max(np.abs(mid[1:] - mid[:-1])) > 0.05 * mid.mean()   # modulated by 1/2X
     c = rub_full.contact
-    zeta = cfg.damping.ratio
+    zeta = cfg.damping.torsional_ratio
     for pair in (1, 3, 5):
         rises = []
         for rev in (pair, pair + 1):

@@ -14,6 +14,7 @@ from rotor_sim_node.model.rub import rub_force, rub_force_py, rub_params
 
 @pytest.mark.parametrize("path, value, allowed", [
     ("damping.form", "viscous", "one of 'rayleigh', 'modal'"),
+    ("damping.torsional_ratio", 1.5, "[0.0, 1.0]"),
     ("rub.contact_damping_n_s_m", -1.0, ">= 0"),
     ("rub.contact_damping_n_s_m", float("nan"), "finite"),
 ])
@@ -23,30 +24,67 @@ def test_bad_values_are_one_clear_error(path, value, allowed):
     assert path in str(err.value) and allowed in str(err.value)
 
 
-def test_modal_damping_gives_every_mode_the_ratio():
-    """Phi^T C Phi = diag(2 zeta w_i), and the damped eigenvalues have -Re/|lambda| = zeta (no spin)."""
-    z = 0.013
-    cfg = preset("paper", "healthy").replace(**{"damping.form": "modal", "damping.ratio": z})
+def _torsional(s, phi):
+    tors = (s.free % 6) == 3
+    return np.einsum("ij,ij->j", phi[tors], (s.M @ phi)[tors]) > 0.5
+
+
+def test_modal_damping_gives_every_mode_its_family_ratio():
+    """Phi^T C Phi = diag(2 zeta_i w_i), and the damped eigenvalues have -Re/|lambda| = zeta_i (no spin)."""
+    z, zt = 0.013, 0.031
+    cfg = preset("paper", "healthy").replace(**{"damping.form": "modal", "damping.ratio": z,
+                                                "damping.torsional_ratio": zt})
     s = assemble(cfg)
     lam, phi = eigh(s.K, s.M)
     w = np.sqrt(lam)
+    zeta = np.where(_torsional(s, phi), zt, z)
+    assert 3 < _torsional(s, phi).sum() < len(w) / 2
     modal = phi.T @ s.C @ phi
-    assert np.allclose(np.diag(modal), 2 * z * w, rtol=1e-8)
+    assert np.allclose(np.diag(modal), 2 * zeta * w, rtol=1e-8)
     assert np.max(np.abs(modal - np.diag(np.diag(modal)))) < 1e-8 * np.max(2 * z * w)
     n = s.n
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(s.M, s.K), -np.linalg.solve(s.M, s.C)]])
     ev = eig(A, right=False)
     ev = ev[ev.imag > 0]
     low = ev[np.argsort(np.abs(ev))][:20]
-    assert np.allclose(-low.real / np.abs(low), z, rtol=1e-6)
+    ratios = -low.real / np.abs(low)
+    assert np.all(np.isclose(ratios, z, rtol=1e-6) | np.isclose(ratios, zt, rtol=1e-6))
+    assert np.isclose(ratios, zt, rtol=1e-6).sum() >= 2          # the first torsional modes
 
 
-def test_rayleigh_is_the_default_and_unchanged():
+def test_rayleigh_per_family():
+    """Rayleigh: C = a M + b K on the lateral/axial DOFs and a_t M + b_t K on theta_x, each giving
+    its ratio at f1 and f2: the first bending and first torsional modes have exactly that ratio."""
     cfg = preset("paper", "healthy")
-    assert cfg.damping.form == "rayleigh"
+    d = cfg.damping
+    assert d.form == "rayleigh" and d.ratio != d.torsional_ratio
     s = assemble(cfg)
-    a, b = cfg.damping.coefficients()
-    assert np.array_equal(s.C, a * s.M + b * s.K)
+    a, b = d.coefficients(d.ratio)
+    at, bt = d.coefficients(d.torsional_ratio)
+    tors = (s.free % 6) == 3
+    assert np.allclose(s.C[~tors], (a * s.M + b * s.K)[~tors], rtol=0, atol=1e-12 * np.abs(s.C).max())
+    assert np.allclose(s.C[tors], (at * s.M + bt * s.K)[tors], rtol=0, atol=1e-12 * np.abs(s.C).max())
+    lam, phi = eigh(s.K, s.M)
+    f = np.sqrt(lam) / (2 * np.pi)
+    zeta = np.diag(phi.T @ s.C @ phi) / (2 * np.sqrt(lam))
+    t = _torsional(s, phi)
+    bend1 = np.argmin(np.where(~t, np.abs(f - d.f1_hz), np.inf))
+    tors1 = np.argmin(np.where(t, np.abs(f - d.f2_hz), np.inf))
+    w1, w2 = 2 * np.pi * f[bend1], 2 * np.pi * f[tors1]
+    assert zeta[bend1] == pytest.approx(a / (2 * w1) + b * w1 / 2) == pytest.approx(d.ratio, rel=2e-3)
+    assert zeta[tors1] == pytest.approx(d.torsional_ratio, rel=2e-3)
+
+
+def test_torsional_damping_leaves_the_lateral_rub_motion_unchanged():
+    """Friction opposes w R + v_t (v_t lateral) and M, K, Gt do not couple torsion: in the full model
+    the lateral response of the rub case does not depend on the torsional damping, bit for bit."""
+    from rotor_sim_node.model.simulate import run
+    cfg = preset("paper", "rub").replace(**{"integration.warmup_revolutions": 10})
+    a = run(cfg, 2, model="full")
+    b = run(cfg.replace(**{"damping.torsional_ratio": 0.2 * cfg.damping.torsional_ratio}), 2, model="full")
+    assert a.contact.any()
+    assert np.array_equal(a.lateral_y_m, b.lateral_y_m) and np.array_equal(a.contact, b.contact)
+    assert not np.allclose(a.torsional_rad, b.torsional_rad)
 
 
 @pytest.mark.parametrize("case, rtol", [("crack", 1e-7), ("rub", 1e-6)])

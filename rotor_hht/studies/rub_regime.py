@@ -48,6 +48,9 @@ def _cfg(point: dict):
     from rotor_sim_node.model.config import preset
     ch = dict(BASE)
     ch.update(point.get("changes", {}))
+    # the maps vary one ratio for all motion unless a point sets the torsional one (the lateral
+    # rub motion does not depend on it: torsion does not act back on it)
+    ch.setdefault("damping.torsional_ratio", ch["damping.ratio"])
     ch["integration.steps_per_degree"] = int(point.get("steps_per_degree", 50))
     cfg = preset("paper", point.get("case", "rub")).replace(**ch)
     return cfg.replace(**{"integration.warmup_revolutions": float(warmup_revolutions(cfg, point))})
@@ -189,13 +192,14 @@ MAPS = {
                                  plot_x="interference_m"),
     # the crack_rub case over the rub case's island
     "crack_rub_island": lambda: _grid("rub.offset_y_m", _um(0.59, 0.63, 0.005), "damping.ratio",
-                                      [0.003, 0.00325, 0.0035, 0.00375, 0.004], case="crack_rub"),
+                                      [0.003, 0.00325, 0.0035, 0.00375, 0.004], case="crack_rub",
+                                      fixed={"damping.torsional_ratio": 0.02}),
     # the preset under the model order, the step, the mode count and the start
     "preset_numerics": lambda: {"x": "variant", "y": None, "figure": False, "points": _preset_variants()},
 }
 
 #: The preset's choice (rotor_sim_node.model.config._paper); the numerics map runs exactly these.
-PRESET = {"damping.ratio": 0.0035, "rub.offset_y_m": 0.61e-6}
+PRESET = {"damping.ratio": 0.0035, "damping.torsional_ratio": 0.02, "rub.offset_y_m": 0.61e-6}
 PRESET_OFFSET = PRESET["rub.offset_y_m"]
 
 

@@ -123,25 +123,34 @@ def assemble(cfg: RotorConfig) -> RotorSystem:
     free = np.array([i for i in range(nd) if i not in fixed])
     ix = np.ix_(free, free)
     Mf, Kf, Gf = M[ix], K[ix], Gt[ix]
-    return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=damping_matrix(cfg, Mf, Kf), F_gravity=F[free],
+    return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=damping_matrix(cfg, Mf, Kf, free), F_gravity=F[free],
                        free=free, K_element=Ke, element_length=L)
 
 
-def damping_matrix(cfg: RotorConfig, M: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """Structural damping C on the free DOFs (config.Damping).
+def damping_matrix(cfg: RotorConfig, M: np.ndarray, K: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Structural damping C on the free DOFs (config.Damping), ``free``: their global indices.
 
-    Rayleigh: C = a M + b K with (a, b) = Damping.coefficients(). Modal: with the
-    undamped modes K phi = w^2 M phi normalised to Phi^T M Phi = I,
-    C = M Phi diag(2 zeta w_i) Phi^T M, so Phi^T C Phi = diag(2 zeta w_i): every mode
-    has the ratio zeta (rigid-body modes, w = 0, none).
+    The torsional DOFs (theta_x) share no term of M or K with the others, so each family gets
+    its own ratio: zeta_t = ``torsional_ratio`` on theta_x, zeta = ``ratio`` on the rest.
+    Rayleigh: C = a M + b K on each family, (a, b) = Damping.coefficients(zeta). Modal: with
+    the undamped modes K phi = w^2 M phi normalised to Phi^T M Phi = I,
+    C = M Phi diag(2 zeta_i w_i) Phi^T M, so Phi^T C Phi = diag(2 zeta_i w_i): every mode has
+    its family's ratio (a mode is torsional when most of its kinetic energy phi^T M phi is in
+    theta_x; rigid-body modes, w = 0, get none).
     """
     d = cfg.damping
+    tors = (free % 6) == TX
     if d.form == "rayleigh":
-        a, b = d.coefficients()
-        return a * M + b * K
+        a, b = d.coefficients(d.ratio)
+        at, bt = d.coefficients(d.torsional_ratio)
+        C = a * M + b * K
+        C[tors] = at * M[tors] + bt * K[tors]      # rows of theta_x: only theta_x columns are nonzero
+        return C
     from scipy.linalg import eigh
     lam, phi = eigh(K, M)
     w = np.sqrt(np.clip(lam, 0.0, None))
     mp = M @ phi
-    C = (mp * (2.0 * d.ratio * w)) @ mp.T
+    t_share = np.einsum("ij,ij->j", phi[tors], mp[tors])      # phi^T M phi over theta_x (of 1)
+    zeta = np.where(t_share > 0.5, d.torsional_ratio, d.ratio)
+    C = (mp * (2.0 * zeta * w)) @ mp.T
     return 0.5 * (C + C.T)

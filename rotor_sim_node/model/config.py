@@ -136,42 +136,50 @@ DAMPING_FORMS = ("rayleigh", "modal")
 
 @dataclass(frozen=True)
 class Damping:
-    """Structural damping of the shaft, of one of two forms (``form``).
+    """Structural damping of the shaft, of one of two forms (``form``), with one ratio for the
+    lateral (bending) and axial motion, ``ratio``, and one for the torsional motion,
+    ``torsional_ratio`` (the linear rotor does not couple torsion with the rest: M, K and Gt
+    have no torsion/lateral terms, so C may treat the two families apart).
 
-    * ``rayleigh``: C = a M + b K, with the damping ratio ``ratio`` at the two
+    * ``rayleigh``: C = a M + b K on each family, (a, b) giving the family's ratio at the two
       frequencies ``f1_hz`` and ``f2_hz`` (less in between, more outside).
-    * ``modal``: every undamped, non-rotating mode of (K, M) gets the same ratio,
-      C = M Phi diag(2 zeta w_i) Phi^T M with Phi^T M Phi = I (e.g. Friswell et al.
+    * ``modal``: every undamped, non-rotating mode of (K, M) gets its family's ratio,
+      C = M Phi diag(2 zeta_i w_i) Phi^T M with Phi^T M Phi = I (e.g. Friswell et al.
       2010, §3.6); ``f1_hz``, ``f2_hz`` are then unused. C is dense: the full-order
       model then takes its dense Newmark path (slower; the reduced model is unaffected).
 
-    The paper gives no damping. Default: Rayleigh, zeta = 0.35 % at the first bending
-    (43.9 Hz) and the first torsional (95.4 Hz) natural frequencies: a lightly damped
-    steel rotor on rigid bearings (no bearing damping; material and joint damping
-    only, typically 0.1-1 %). It is the damping at which the paper's rub case is
-    period-2 with 1/2X above 5 % of 1X (issue 13; maps in docs/rub_regime.md): at
-    1-3 % the rub case is period-1 or non-periodic at almost every stator offset.
-    The torsional ring (95.4 Hz) then loses 13 % of its amplitude per revolution at
-    14.64 Hz. ``ratio = 0`` makes the model undamped.
+    The paper gives no damping. Default: Rayleigh at the first bending (43.9 Hz) and the
+    first torsional (95.4 Hz) natural frequencies, lateral zeta = 0.35 %: a lightly
+    damped steel rotor on rigid bearings (no bearing damping; material and joint damping
+    only, typically 0.1-1 %). It is the damping at which the paper's rub case is period-2
+    with 1/2X above 5 % of 1X (issue 13; maps in docs/rub_regime.md): at 1-3 % the rub
+    case is period-1 or non-periodic at almost every stator offset. Torsional zeta = 2 %
+    (the drive and coupling damp the torsional mode), so that the torsional ring after a
+    rub contact decays before the next one as the paper describes: it loses 45 % of its
+    amplitude per revolution at 14.64 Hz (13 % at 0.35 %). Torsion does not act back on
+    the lateral rub motion (friction opposes the surface speed w R + v_t, v_t lateral),
+    so ``torsional_ratio`` leaves the rub case's period unchanged. Ratio 0 = undamped.
     """
 
     ratio: float = 0.0035
+    torsional_ratio: float = 0.02
     f1_hz: float = 43.9
     f2_hz: float = 95.4
     form: str = "rayleigh"
 
     def __post_init__(self):
         _between("damping.ratio", self.ratio, 0.0, 1.0)
+        _between("damping.torsional_ratio", self.torsional_ratio, 0.0, 1.0)
         _choice("damping.form", self.form, DAMPING_FORMS)
         _positive("damping.f1_hz", self.f1_hz)
         _positive("damping.f2_hz", self.f2_hz)
         if self.f2_hz == self.f1_hz:
             _fail("damping.f2_hz", self.f2_hz, "a value different from damping.f1_hz")
 
-    def coefficients(self) -> tuple[float, float]:
-        """(a, b) of C = aM + bK with ratio zeta at f1 and f2."""
+    def coefficients(self, ratio: float | None = None) -> tuple[float, float]:
+        """(a, b) of C = aM + bK with the ratio zeta (default ``ratio``) at f1 and f2."""
         w1, w2 = 2 * math.pi * self.f1_hz, 2 * math.pi * self.f2_hz
-        z = self.ratio
+        z = self.ratio if ratio is None else ratio
         return 2 * z * w1 * w2 / (w1 + w2), 2 * z / (w1 + w2)
 
 
