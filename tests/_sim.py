@@ -2,9 +2,9 @@
 
 
 def simulate_arrays(case: str, revolutions: int = 16):
-    """(arrays, fs) of ``revolutions`` revolutions of the paper case after 20 of warm-up."""
+    """(arrays, fs) of ``revolutions`` revolutions of the paper case after the preset's warm-up."""
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import run
-    cfg = preset("paper", case).replace(**{"integration.model": "reduced", "integration.warmup_revolutions": 20.0})
+    cfg = preset("paper", case).replace(**{"integration.model": "reduced"})
     r = run(cfg, revolutions=revolutions, model="reduced")
     return r.arrays(), r.sample_rate_hz

@@ -18,13 +18,12 @@ N = 1440
 
 @pytest.fixture(scope="module")
 def paper_windows():
-    """Four revolutions after a 20-revolution warm-up of each paper case (reduced model, no noise)."""
+    """Four revolutions after the preset's warm-up of each paper case (reduced model, no noise)."""
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import run
     out = {}
     for case in CLASSES:
-        cfg = preset("paper", case).replace(**{"integration.model": "reduced",
-                                               "integration.warmup_revolutions": 20.0})
+        cfg = preset("paper", case).replace(**{"integration.model": "reduced"})
         r = run(cfg, revolutions=4, model="reduced")
         out[case] = (r.lateral_y_m, r.lateral_z_m, r.torsional_rad, r.sample_rate_hz, cfg.speed_hz,
                      r.shaft_angle_deg)

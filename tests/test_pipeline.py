@@ -144,7 +144,7 @@ def test_sample_rate_change_discards_exactly_the_affected_window():
     """A speed change inside window 1: fs changes (one sample per degree); windows 2, 3 use the new fs."""
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import Stream
-    cfg = preset("paper", "rub").replace(**{"integration.model": "reduced", "integration.warmup_revolutions": 20.0})
+    cfg = preset("paper", "rub").replace(**{"integration.model": "reduced"})
     s = Stream(cfg)
     out, pipe = [], MonitorPipeline(torsional_hz=PAPER_TORSIONAL_HZ)
     for i in range(64):
