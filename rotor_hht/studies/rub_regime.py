@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["BASE", "MAPS", "warmup_revolutions", "evaluate_point", "evaluate_batch", "map_points",
-           "run_map", "load_map", "MAP_TITLES", "format_point", "PRESET", "interference_m", "main"]
+           "run_map", "load_map", "MAP_TITLES", "format_point", "PRESET", "qualifies", "summarise", "paper_cases_report", "basin_scan", "statistics_report", "interference_m", "main"]
 
 #: Mapped fields at their values on main before issue 13 (the paper's stated values where it gives any).
 BASE = {
@@ -196,11 +196,16 @@ MAPS = {
                                       fixed={"damping.torsional_ratio": 0.02}),
     # the preset under the model order, the step, the mode count and the start
     "preset_numerics": lambda: {"x": "variant", "y": None, "figure": False, "points": _preset_variants()},
+    # the same for the best point of the first period-doubling bubble (the alternative regime)
+    "bubble_numerics": lambda: {"x": "variant", "y": None, "figure": False,
+                                "points": _preset_variants(BUBBLE, static=False, modes=False)},
 }
 
 #: The preset's choice (rotor_sim_node.model.config._paper); the numerics map runs exactly these.
 PRESET = {"damping.ratio": 0.0035, "damping.torsional_ratio": 0.02, "rub.offset_y_m": 0.61e-6}
 PRESET_OFFSET = PRESET["rub.offset_y_m"]
+#: The best point of the first period-doubling bubble (offset_zeta_bubble).
+BUBBLE = {"damping.ratio": 0.025, "rub.offset_y_m": 0.76e-6}
 
 
 def _full_gravity_shift() -> float:
@@ -214,15 +219,16 @@ def _full_gravity_shift() -> float:
     return float(ys[0] - ys[1])
 
 
-def _preset_variants() -> list[dict]:
+def _preset_variants(changes: dict | None = None, static: bool = True, modes: bool = True) -> list[dict]:
+    changes = dict(PRESET if changes is None else changes)
     pts = []
     for model in ("reduced", "full"):
         for spd in (50, 100, 200):
-            pts.append({"changes": dict(PRESET), "model": model, "steps_per_degree": spd})
-    for nm in (8, 16, 24):
-        pts.append({"changes": {**PRESET, "integration.n_modes": nm}, "model": "reduced"})
-    for model in ("reduced", "full"):
-        pts.append({"changes": dict(PRESET), "model": model, "initial": "static"})
+            pts.append({"changes": dict(changes), "model": model, "steps_per_degree": spd})
+    for nm in (8, 16, 24) if modes else ():
+        pts.append({"changes": {**changes, "integration.n_modes": nm}, "model": "reduced"})
+    for model in ("reduced", "full") if static else ():
+        pts.append({"changes": dict(changes), "model": model, "initial": "static"})
     return pts
 
 
@@ -241,10 +247,32 @@ MAP_TITLES = {
     "gravity_full_z035": "full self-weight, stator lowered by the extra sag (zeta = 0.35 %, reduced model)",
     "offset_z035": "stator offset, zeta = 0.35 % (reduced model)",
     "crack_rub_island": "the crack_rub case over the rub island: stator offset x zeta (reduced model)",
+    "bubble_numerics": "the bubble point (zeta 2.5 %, 0.76 um): model order and step",
     "preset_numerics": "the preset: model order, step, modes kept, initial state",
     "offset_cs_z2": "stator offset x contact damping c_s, Rayleigh zeta = 2 % (reduced model)",
     "offset_cs_z1": "stator offset x contact damping c_s, Rayleigh zeta = 1 % (reduced model)",
 }
+
+
+def qualifies(r: dict, min_half_x: float = 0.05) -> bool:
+    """The issue's target: period-2, 1/2X >= 5 % of 1X, touching in every revolution for part of it."""
+    return ("error" not in r and r["period"] == 2 and r["half_x_ratio"] >= min_half_x
+            and r["revolutions_in_contact"] == len(r["poincare_y_m"]) and r["contact_fraction"] < 0.5)
+
+
+def summarise(name: str, recs: list[dict]) -> str:
+    """Counts of the period classes of one map and the points that reach the target."""
+    per = [r.get("period", -1) if "error" not in r else -1 for r in recs]
+    q = [r for r in recs if qualifies(r)]
+    lines = [f"{name}: {len(recs)} points; period 1: {per.count(1)}, 2: {per.count(2)}, 3-8: "
+             f"{sum(1 for p in per if p > 2)}, none <= 8: {per.count(0)}, errors: {per.count(-1)}; "
+             f"period-2 with 1/2X >= 5 %: {len(q)}"]
+    for r in q:
+        ch = r["point"].get("changes", {})
+        lines.append("    " + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
+                                        for k, v in ch.items())
+                     + f": 1/2X {100 * r['half_x_ratio']:.1f} %, contact {100 * r['contact_fraction']:.1f} %")
+    return "\n".join(lines)
 
 
 def format_point(r: dict) -> str:
@@ -293,6 +321,80 @@ def run_map(name: str, out_dir, workers: int | None = 2, progress: bool = True) 
     return [r for r in load_map(path) if _key(r["point"]) in want]
 
 
+def paper_cases_report(revolutions: int = 16, model: str = "full") -> str:
+    """The four paper cases at the preset (its warm-up): period, orders, contact; one line each."""
+    from rotor_hht.studies.periodicity import contact_spans, order_amplitudes, period
+    from rotor_sim_node.model.config import CASES, preset
+    from rotor_sim_node.model.simulate import run
+    lines = []
+    for case in CASES:
+        res = run(preset("paper", case), revolutions, model=model)
+        o, a = order_amplitudes(res.lateral_y_m)
+        ot, at = order_amplitudes(res.torsional_rad)
+
+        def rel(orders, amp, ks):
+            one = amp[np.argmin(np.abs(orders - 1.0))]
+            return ", ".join(f"{k:g}X {amp[np.argmin(np.abs(orders - k))] / one:.3f}" if one > 0 else f"{k:g}X -"
+                             for k in ks)
+        line = (f"{case}: period {period(res.lateral_y_m)}; vertical (of 1X = {a[revolutions] * 1e6:.3f} um): "
+                f"{rel(o, a, (0.5, 2, 3, 4))}; torsion (of 1X): {rel(ot, at, (0.5, 2, 3, 6, 6.5, 7))}; "
+                f"contact {100 * res.contact.mean():.1f} % of the samples")
+        if res.contact.any():
+            line += f"; spans of the last two revolutions {contact_spans(res.contact)[-2:]}"
+        lines.append(line)
+    return "\n".join(lines)
+
+
+def statistics_report(case: str = "crack_rub", revolutions: int = 32) -> str:
+    """Full order vs reduced model, statistically, for a case that is not periodic: trajectories
+    separate whatever the model, so compare contact share and angles, RMS and order lines."""
+    from rotor_hht.studies.periodicity import order_amplitudes
+    from rotor_sim_node.model.config import preset
+    from rotor_sim_node.model.simulate import run
+    lines = [f"{case}, {revolutions} revolutions after the preset's warm-up, full vs reduced:"]
+    for model in ("full", "reduced"):
+        r = run(preset("paper", case), revolutions, model=model)
+        o, a = order_amplitudes(r.lateral_y_m)
+        ang = np.flatnonzero(r.contact) % 360
+        lo, hi = np.percentile(ang, [5, 95]) if len(ang) else (np.nan, np.nan)
+        lines.append(f"  {model:7s}: contact {100 * r.contact.mean():.1f} % (5-95 % of the contact angles "
+                     f"{lo:.0f}-{hi:.0f} deg), y rms {np.std(r.lateral_y_m) * 1e6:.3f} um, torsion rms "
+                     f"{np.std(r.torsional_rad):.3g} rad, vertical 1X/2X/3X {a[revolutions] * 1e6:.3f}/"
+                     f"{a[2 * revolutions] * 1e6:.3f}/{a[3 * revolutions] * 1e6:.3f} um")
+    return "\n".join(lines)
+
+
+BASIN_SCALES = (0.0, 0.25, 0.5, 0.8, 0.9, 0.94, 0.96, 0.98, 1.0, 1.02, 1.04, 1.06, 1.1, 1.25, 1.5, 2.0)
+
+
+def _basin_batch(items: list) -> list:
+    """Engine task: (changes, scale, warm, revolutions) -> (period, 1/2X) from the scaled start."""
+    from rotor_hht.studies.periodicity import half_x_ratio, period
+    from rotor_sim_node.model.config import preset
+    from rotor_sim_node.model.newmark import ReducedIntegrator
+    out = []
+    for changes, sc, warm, revs in items:
+        it = ReducedIntegrator(preset("paper", "rub").replace(**changes), "steady")
+        it._set_state(sc * it.physical_state())
+        it.advance(360 * warm)
+        y = it.advance(360 * revs)[:, 0]
+        out.append((period(y), half_x_ratio(y)))
+    return out
+
+
+def basin_scan(changes: dict | None = None, scales=BASIN_SCALES, warm: int = 120, revolutions: int = 16,
+               workers: int | None = 2) -> str:
+    """Which attractor the rub case (the preset, or the preset with ``changes``) reaches from scaled
+    starts (reduced model, on the engine's single-threaded workers): the default start's dynamic part
+    (unbalance orbit about the static sag) times s; s = 0 is rest, s = 1 the default."""
+    from rotor_hht.engine import run_batches
+    items = [(dict(changes or {}), float(sc), warm, revolutions) for sc in scales]
+    res = run_batches(_basin_batch, items, workers=workers, batch_size=1)
+    out = [f"basin scan {changes or 'at the preset'}:"]
+    out += [f"  start x {sc:g}: period {p}, 1/2X {100 * h:.2f} %" for sc, (p, h) in zip(scales, res)]
+    return "\n".join(out)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rotor_hht.studies.rub_regime", description=__doc__.split("\n")[0])
     ap.add_argument("--out", required=True, help="directory of the map records (<map>.jsonl)")
@@ -300,6 +402,13 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="Dask worker processes; 0 = serial (default 2)")
     ap.add_argument("--figures", default=None, help="also draw the figures into this directory")
     ap.add_argument("--no-run", action="store_true", help="only draw figures from stored records")
+    ap.add_argument("--cases", action="store_true",
+                    help="also print the four paper cases at the preset (full order, 16 revolutions) and "
+                         "crack_rub's full vs reduced statistics")
+    ap.add_argument("--basin", action="store_true",
+                    help="also print which attractor the preset reaches from scaled starts (reduced model)")
+    ap.add_argument("--every-figure", action="store_true",
+                    help="draw both figures of every map (default: those docs/rub_regime.md shows)")
     args = ap.parse_args(argv)
     names = [n for n in args.maps.split(",") if n]
     for n in names:
@@ -308,17 +417,28 @@ def main(argv=None) -> int:
             return 2
     if not args.no_run:
         for n in names:
-            recs = run_map(n, args.out, workers=args.workers)
-            per = [r.get("period", -1) for r in recs]
-            print(f"{n}: {len(recs)} points; period 1: {per.count(1)}, 2: {per.count(2)}, "
-                  f"other: {sum(1 for p in per if p > 2)}, none: {per.count(0)}, errors: {per.count(-1)}")
-            if map_points(n).get("figure", True) is False:
-                for r in recs:
-                    print("  " + format_point(r))
+            run_map(n, args.out, workers=args.workers)
+    for n in names:
+        spec = map_points(n)
+        want = {_key(p) for p in spec["points"]}
+        recs = [r for r in load_map(Path(args.out) / f"{n}.jsonl") if _key(r["point"]) in want]
+        if not recs:
+            continue
+        print(summarise(n, recs))
+        if spec.get("figure", True) is False:
+            for r in recs:
+                print("  " + format_point(r))
+    if args.cases:
+        print(paper_cases_report())
+        print(statistics_report())
+    if args.basin:
+        print(basin_scan(workers=args.workers))
+        print(basin_scan(BUBBLE, workers=args.workers))
     if args.figures:
-        from rotor_hht.studies.rub_regime_figures import draw_all
-        for path in draw_all(args.out, args.figures, names):
+        from rotor_hht.studies.rub_regime_figures import draw_all, preset_response
+        for path in draw_all(args.out, args.figures, names, every=args.every_figure):
             print(path)
+        print(preset_response(Path(args.figures) / "rub_preset_period2.png"))
     return 0
 
 

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["LABELS", "axis_value", "bifurcation", "periodicity", "draw_all"]
+__all__ = ["DOC_FIGURES", "LABELS", "axis_value", "bifurcation", "draw_all", "equivalence", "periodicity",
+           "preset_response"]
 
 LABELS = {
     "rub.offset_y_m": ("stator offset above the bearing line [um]", 1e6),
@@ -123,7 +124,19 @@ def periodicity(recs: list[dict], x: str, y: str, title: str, path) -> Path:
     return path
 
 
-def draw_all(data_dir, fig_dir, names) -> list[Path]:
+#: The figures docs/rub_regime.md shows: (kind, map).
+DOC_FIGURES = [
+    ("periodicity", "offset_zeta_rayleigh"), ("bifurcation", "offset_zeta_rayleigh"),
+    ("bifurcation", "offset_fine_zeta"), ("periodicity", "offset_zeta_bubble"),
+    ("periodicity", "offset_zeta_island"), ("periodicity", "island_static"),
+    ("periodicity", "offset_zeta_modal"), ("periodicity", "offset_cs_z2"), ("periodicity", "offset_cs_z035"),
+    ("periodicity", "offset_speed_z2"), ("periodicity", "offset_speed_z035"),
+]
+
+
+def draw_all(data_dir, fig_dir, names, every: bool = False) -> list[Path]:
+    """The figures of the maps in ``names`` with stored records: DOC_FIGURES (all kinds if ``every``),
+    and the equivalence figure when its three maps are stored."""
     from rotor_hht.studies.rub_regime import MAP_TITLES, load_map, map_points
     data_dir, fig_dir = Path(data_dir), Path(fig_dir)
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -135,8 +148,9 @@ def draw_all(data_dir, fig_dir, names) -> list[Path]:
             continue
         title = f"{n}: {MAP_TITLES.get(n, '')}"
         x, y = spec.get("plot_x", spec["x"]), spec["y"]
-        out.append(bifurcation(recs, x, y, title, fig_dir / f"bifurcation_{n}.png"))
-        if y:
+        if every or ("bifurcation", n) in DOC_FIGURES:
+            out.append(bifurcation(recs, x, y, title, fig_dir / f"bifurcation_{n}.png"))
+        if y and (every or ("periodicity", n) in DOC_FIGURES):
             out.append(periodicity(recs, x, y, title, fig_dir / f"periodicity_{n}.png"))
     eq = [(n, load_map(data_dir / f"{n}.jsonl")) for n in EQUIVALENCE]
     if all(r for _, r in eq) and any(n in names for n in EQUIVALENCE):
@@ -166,6 +180,57 @@ def equivalence(maps: list, path) -> Path:
     axes[-1, 0].set_xlabel(_label("interference_m"))
     fig.suptitle("same interference by stator offset, clearance or gravity model + offset: same regime",
                  fontsize=9, x=0.02, ha="left")
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def preset_response(path, revolutions: int = 8) -> Path:
+    """The preset's rub case (full order): two consecutive revolutions over each other, the vertical
+    and torsional order spectra (half orders marked), the contacts; one figure."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rotor_hht.studies.periodicity import order_amplitudes
+    from rotor_sim_node.model.config import preset
+    from rotor_sim_node.model.simulate import run
+    res = run(preset("paper", "rub"), revolutions, model="full")
+    y = (res.lateral_y_m - res.lateral_y_m.mean()) * 1e6
+    rev = y.reshape(-1, 360)
+    fig, ax = plt.subplots(2, 2, figsize=(11, 6.4))
+    deg = np.arange(360)
+    for k, (st, lab) in enumerate((("-", "revolution n"), ("--", "revolution n + 1"), (":", "revolution n + 2"))):
+        ax[0, 0].plot(deg, rev[-3 + k], st, lw=1.0, label=lab)
+    c = res.contact.reshape(-1, 360)
+    for k, col in ((-3, "C0"), (-2, "C1")):
+        idx = np.flatnonzero(c[k])
+        ax[0, 0].plot(idx, np.full(len(idx), rev[-3:].min() - 0.05 * (k + 4)), "|", color=col, ms=6)
+    ax[0, 0].set_xlabel("shaft angle [deg]")
+    ax[0, 0].set_ylabel("y - mean [um]")
+    ax[0, 0].set_title("vertical disc response: n and n + 2 coincide, n + 1 differs (ticks: contact)", fontsize=8)
+    ax[0, 0].legend(fontsize=7)
+    for a, sig, name in ((ax[0, 1], res.lateral_y_m, "vertical"), (ax[1, 0], res.torsional_rad, "torsional")):
+        o, amp = order_amplitudes(sig)
+        sel = o <= 10
+        a.semilogy(o[sel], amp[sel] + 1e-30, ".-", lw=0.6, ms=3)
+        half = (np.abs((o * 2) % 2 - 1) < 1e-9) & sel
+        a.semilogy(o[half], amp[half], "o", mfc="none", color="C3", ms=5, label="half orders")
+        a.set_xlabel("order (X)")
+        a.set_ylabel("amplitude")
+        a.set_title(f"{name} order spectrum over {revolutions} revolutions", fontsize=8)
+        a.legend(fontsize=7)
+        a.grid(alpha=0.3)
+    for a, sig in ((ax[0, 1], res.lateral_y_m), (ax[1, 0], res.torsional_rad)):
+        a.set_ylim(np.max(order_amplitudes(sig)[1]) * 1e-5, None)
+    t = res.torsional_rad.reshape(-1, 360) * 1e6
+    ax[1, 1].plot(np.arange(720), np.concatenate(t[-2:]), lw=0.8)
+    ax[1, 1].set_xlabel("shaft angle over two revolutions [deg]")
+    ax[1, 1].set_ylabel("twist [urad]")
+    ax[1, 1].set_title("torsional response: the ring at f_t = 6.51X, excited in alternate patterns", fontsize=8)
+    fig.suptitle("paper preset, rub case (full order, paper step): period-2", fontsize=9, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     path = Path(path)
     fig.savefig(path, dpi=110)
