@@ -70,7 +70,7 @@ def test_rayleigh_per_family():
     t = _torsional(s, phi)
     bend1 = np.argmin(np.where(~t, np.abs(f - d.f1_hz), np.inf))
     tors1 = np.argmin(np.where(t, np.abs(f - d.f2_hz), np.inf))
-    w1, w2 = 2 * np.pi * f[bend1], 2 * np.pi * f[tors1]
+    w1 = 2 * np.pi * f[bend1]
     assert zeta[bend1] == pytest.approx(a / (2 * w1) + b * w1 / 2) == pytest.approx(d.ratio, rel=2e-3)
     assert zeta[tors1] == pytest.approx(d.torsional_ratio, rel=2e-3)
 

@@ -1,1 +1,0 @@
-"""Studies over the rotor model (parameter maps, evaluations); each module runnable with -m."""

@@ -13,9 +13,13 @@ points run on ``rotor_hht.engine.run_batches`` (Dask LocalCluster, ``--workers``
 and are appended to ``DIR/<map>.jsonl`` as they finish, so a run can be resumed.
 
 The mapped fields are always set explicitly (``BASE``), so a map does not depend
-on the preset it is used to choose. Maps run the reduced model unless a map says
-otherwise; ``confirm`` re-runs chosen points with the full order and at 2x and 4x
-the step count.
+on the preset it is used to choose; a map that varies ``damping.ratio`` applies it
+to the torsional motion too unless it sets ``damping.torsional_ratio`` (the lateral
+rub motion does not depend on the latter). Maps run the reduced model;
+``preset_numerics`` re-runs the preset with the full order, at 2x and 4x the step
+count, with other mode counts and from rest. ``--cases`` prints the four paper
+cases at the preset, ``--basin`` which attractor scaled starts reach.
+docs/rub_regime.md shows and explains the results.
 """
 from __future__ import annotations
 
@@ -27,8 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["BASE", "MAPS", "warmup_revolutions", "evaluate_point", "evaluate_batch", "map_points",
-           "run_map", "load_map", "MAP_TITLES", "format_point", "PRESET", "qualifies", "summarise", "paper_cases_report", "basin_scan", "statistics_report", "interference_m", "main"]
+__all__ = ["BASE", "BUBBLE", "MAPS", "MAP_TITLES", "PRESET", "basin_scan", "evaluate_batch", "evaluate_point",
+           "format_point", "interference_m", "load_map", "main", "map_points", "paper_cases_report", "qualifies",
+           "run_map", "statistics_report", "summarise", "warmup_revolutions"]
 
 #: Mapped fields at their values on main before issue 13 (the paper's stated values where it gives any).
 BASE = {
