@@ -5,7 +5,7 @@ equation of motion on the free DOFs is
 
     M q'' + (C + w Gt) q' + K q = F_g + F_u(t) + F_nl(q, q', t)
 
-with C = a M + b K (Rayleigh, :class:`~rotor_sim_node.model.config.Damping`),
+with C the Rayleigh or modal damping (:func:`damping_matrix`, config.Damping),
 F_g the gravity load (y up, so weight is along -y) and F_u the unbalance at the
 disc (model-formulas §3, "Unbalance").
 """
@@ -19,7 +19,7 @@ from .beam import element_matrices, section
 from .config import RotorConfig
 from .disc import disc_matrices
 
-__all__ = ["U", "V", "W", "TX", "TY", "TZ", "RotorSystem", "assemble", "dof"]
+__all__ = ["U", "V", "W", "TX", "TY", "TZ", "RotorSystem", "assemble", "damping_matrix", "dof"]
 
 U, V, W, TX, TY, TZ = range(6)
 
@@ -37,7 +37,7 @@ class RotorSystem:
     M: np.ndarray
     K: np.ndarray
     Gt: np.ndarray          # skew gyroscopic matrix per unit spin speed (rad/s)
-    C: np.ndarray           # Rayleigh damping
+    C: np.ndarray           # structural damping (Rayleigh or modal, damping_matrix)
     F_gravity: np.ndarray   # static load on the free DOFs
     free: np.ndarray        # global DOF index of each free DOF
     K_element: np.ndarray   # 12x12 stiffness of one (uncracked) element
@@ -123,6 +123,40 @@ def assemble(cfg: RotorConfig) -> RotorSystem:
     free = np.array([i for i in range(nd) if i not in fixed])
     ix = np.ix_(free, free)
     Mf, Kf, Gf = M[ix], K[ix], Gt[ix]
-    a, b = cfg.damping.coefficients()
-    return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=a * Mf + b * Kf, F_gravity=F[free],
+    return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=damping_matrix(cfg, Mf, Kf, free), F_gravity=F[free],
                        free=free, K_element=Ke, element_length=L)
+
+
+def damping_matrix(cfg: RotorConfig, M: np.ndarray, K: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Structural damping C on the free DOFs (config.Damping), ``free``: their global indices.
+
+    The torsional DOFs (theta_x) share no term of M or K with the others, so each family gets
+    its own ratio: zeta_t = ``torsional_ratio`` on theta_x, zeta = ``ratio`` on the rest.
+    Rayleigh: C = a M + b K on each family, (a, b) = Damping.coefficients(zeta). Modal: per
+    motion family (lateral v, w, thy, thz; torsional thx; axial u, which M and K do not
+    couple), with its undamped modes K phi = w^2 M phi normalised to Phi^T M Phi = I,
+    C = M Phi diag(2 zeta w_i) Phi^T M, so Phi^T C Phi = diag(2 zeta w_i): every mode has its
+    family's ratio (rigid-body modes, w = 0, get none). Computed family by family, C couples
+    no two families, so the reduced model keeps its per-block modes (modal_blocks).
+    """
+    d = cfg.damping
+    comp = free % 6
+    tors = comp == TX
+    if d.form == "rayleigh":
+        a, b = d.coefficients(d.ratio)
+        at, bt = d.coefficients(d.torsional_ratio)
+        C = a * M + b * K
+        C[tors] = at * M[tors] + bt * K[tors]      # rows of theta_x: only theta_x columns are nonzero
+        return C
+    from scipy.linalg import eigh
+    C = np.zeros_like(M)
+    for fam, zeta in ((tors, d.torsional_ratio), (comp == U, d.ratio), ((comp != TX) & (comp != U), d.ratio)):
+        idx = np.nonzero(fam)[0]
+        if len(idx) == 0:
+            continue
+        ix = np.ix_(idx, idx)
+        lam, phi = eigh(K[ix], M[ix])
+        mp = M[ix] @ phi
+        Cb = (mp * (2.0 * zeta * np.sqrt(np.clip(lam, 0.0, None)))) @ mp.T
+        C[ix] = 0.5 * (Cb + Cb.T)
+    return C
