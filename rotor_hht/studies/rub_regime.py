@@ -8,7 +8,7 @@ clearance, gravity model), run by ``simulate.run`` from the default initial stat
 (static sag plus the linear unbalance response) for a warm-up of
 ``max(min_warm, n_tau / (zeta w_1))`` (``n_tau`` damping time constants of the
 first bending mode), then ``revolutions`` steady revolutions, summarised by
-``periodicity.summary`` (Poincare samples, period, 1/2X over 1X, contact). The
+``rub_waveform.summary`` (Poincare samples, period, 1/2X over 1X, contact). The
 points run on ``rotor_hht.engine.run_batches`` (Dask LocalCluster, ``--workers``)
 and are appended to ``DIR/<map>.jsonl`` as they finish, so a run can be resumed.
 
@@ -104,7 +104,7 @@ def evaluate_point(point: dict) -> dict:
     """Run one point and summarise it; errors (divergence) are recorded, not raised."""
     import time
 
-    from rotor_hht.studies.periodicity import summary
+    from rotor_hht.studies.rub_waveform import summary
     from rotor_sim_node.model.simulate import run
     t0 = time.perf_counter()
     cfg = _cfg(point)
@@ -328,7 +328,7 @@ def run_map(name: str, out_dir, workers: int | None = 2, progress: bool = True) 
 
 def paper_cases_report(revolutions: int = 16, model: str = "full") -> str:
     """The four paper cases at the preset (its warm-up): period, orders, contact; one line each."""
-    from rotor_hht.studies.periodicity import contact_spans, order_amplitudes, period
+    from rotor_hht.studies.rub_waveform import contact_spans, order_amplitudes, period
     from rotor_sim_node.model.config import CASES, preset
     from rotor_sim_node.model.simulate import run
     lines = []
@@ -353,7 +353,7 @@ def paper_cases_report(revolutions: int = 16, model: str = "full") -> str:
 def statistics_report(case: str = "crack_rub", revolutions: int = 32) -> str:
     """Full order vs reduced model, statistically, for a case that is not periodic: trajectories
     separate whatever the model, so compare contact share and angles, RMS and order lines."""
-    from rotor_hht.studies.periodicity import order_amplitudes
+    from rotor_hht.studies.rub_waveform import order_amplitudes
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import run
     lines = [f"{case}, {revolutions} revolutions after the preset's warm-up, full vs reduced:"]
@@ -374,7 +374,7 @@ BASIN_SCALES = (0.0, 0.25, 0.5, 0.8, 0.9, 0.94, 0.96, 0.98, 1.0, 1.02, 1.04, 1.0
 
 def _basin_batch(items: list) -> list:
     """Engine task: (changes, scale, warm, revolutions) -> (period, 1/2X) from the scaled start."""
-    from rotor_hht.studies.periodicity import half_x_ratio, period
+    from rotor_hht.studies.rub_waveform import half_x_ratio, period
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.newmark import ReducedIntegrator
     out = []

@@ -194,7 +194,7 @@ def preset_response(path, revolutions: int = 8) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from rotor_hht.studies.periodicity import order_amplitudes
+    from rotor_hht.studies.rub_waveform import order_amplitudes
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import run
     res = run(preset("paper", "rub"), revolutions, model="full")

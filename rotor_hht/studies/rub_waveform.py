@@ -1,13 +1,15 @@
-"""Periodicity of a steady rotor response sampled once per shaft degree.
+"""Waveform measures of a steady rotor response sampled once per shaft degree (rub-regime study).
 
 For a response with 360 samples per revolution (``simulate.Result``):
 
 * Poincare samples: the state once per revolution, at shaft angle 0 (sample 0,
   360, 720, ...), of the vertical disc displacement y (also z and the twist).
-* Period: the smallest p <= ``max_period`` revolutions with
-  max_t |y(t + p T) - y(t)| <= tol * rms(y - mean y) over the whole recorded
-  waveform (not only the Poincare samples); 0 when none repeats (quasi-periodic,
-  chaotic, or a transient still decaying).
+* Period: the period test of :mod:`rotor_hht.studies.poincare` (``detect_period``)
+  applied to the whole waveform, one revolution a row and each of the 360 shaft
+  angles a channel, all with the scale rms(y - mean y): the smallest p <= ``max_period``
+  revolutions with max_t |y(t + p T) - y(t)| <= tol * rms(y - mean y) (and clearly
+  better than every shorter lag); 0 when none repeats (quasi-periodic, chaotic, or a
+  transient still decaying).
 * Order spectrum: the amplitude of order k (k X, k in multiples of 1/n_rev) from
   the FFT of y - mean over the n_rev recorded revolutions (rectangular window: a
   p-periodic signal with p dividing n_rev has its lines exactly on bins).
@@ -23,6 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from rotor_hht.studies.poincare import detect_period, period_residuals
 
 __all__ = ["DEG_PER_REV", "revolutions", "poincare", "mismatch", "period", "order_amplitudes",
            "half_x_ratio", "half_order_ratio", "contact_spans", "summary"]
@@ -49,22 +53,13 @@ def _rms_dynamic(x: np.ndarray) -> float:
 
 
 def mismatch(x: np.ndarray, p: int) -> float:
-    """max_t |x(t + p rev) - x(t)| / rms(x - mean x) over the record (inf if p >= record length)."""
-    r = revolutions(x)
-    if p >= len(r):
-        return math.inf
-    rms = _rms_dynamic(x)
-    d = float(np.max(np.abs(r[p:] - r[:-p])))
-    return d / rms if rms > 0 else (0.0 if d == 0 else math.inf)
+    """max_t |x(t + p rev) - x(t)| / rms(x - mean x) over the record (inf if the record is under 2p revolutions)."""
+    return float(period_residuals(revolutions(x), p, _rms_dynamic(x))[p - 1])
 
 
 def period(x: np.ndarray, tol: float = 1e-3, max_period: int = 8) -> int:
-    """Smallest p <= max_period (revolutions) whose mismatch is <= tol; 0 if none."""
-    n_rev = len(revolutions(x))
-    for p in range(1, min(max_period, n_rev - 1) + 1):
-        if mismatch(x, p) <= tol:
-            return p
-    return 0
+    """Smallest p <= max_period (revolutions) that the waveform repeats after (poincare.detect_period); 0 if none."""
+    return detect_period(revolutions(x), max_period, tol, _rms_dynamic(x))[0]
 
 
 def order_amplitudes(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

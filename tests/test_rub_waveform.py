@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from rotor_hht.studies import periodicity as P
+from rotor_hht.studies import rub_waveform as P
 
 TH = np.radians(np.arange(360 * 16))          # 16 revolutions, one sample per degree
 
