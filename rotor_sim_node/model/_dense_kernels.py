@@ -2,9 +2,9 @@
 
 The banded kernel (``_kernels.full_run``) needs the effective matrix
 S = a0 M + a1 (C + w Gt) + K to have half-bandwidth 7. Modal damping
-(config ``damping.form: modal``, C = M Phi diag(2 zeta w) Phi^T M) makes C, and so S,
-dense; this kernel then runs the same scheme with S^-1 and the dense M, D = C + w Gt.
-Same Newmark constants, same predictor, same local forces (``_kernels``), so for a
+(config ``damping.form: modal``, C = M Phi diag(2 zeta w) Phi^T M per motion family) makes C,
+and so S, dense; this kernel then runs the same scheme with S^-1 and the dense M, D = C + w Gt.
+Same Newmark constants, predictor, local forces and sample record (``_kernels``), so for a
 banded system the two kernels agree to round-off (test).
 """
 from __future__ import annotations
@@ -13,7 +13,7 @@ import math
 
 from numba import njit
 
-from ._kernels import D_FN, D_OPEN, D_PEN, crack_force, rub_into, unbalance_force
+from ._kernels import D_OPEN, crack_force, newmark_update, predict_local, record_sample, rub_into, unbalance_force
 
 __all__ = ["dense_full_run"]
 
@@ -27,11 +27,9 @@ def dense_full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Sinv, M, 
     predictor q + dt v + dt^2/2 a, entering as Lambda^T fl (Lambda in CSR: lrp, lci,
     lval). out, ``limit`` (per DOF) and the return value as ``_kernels.full_run``.
     """
-    a0, a1, a2, a3, a4, a5, gam = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6]
-    g1 = 1.0 - gam
+    a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     n = q.shape[0]
     nl = ql.shape[0]
-    half = 0.5 * dt * dt
     w = ubp[1]
     cdt = math.cos(w * dt)
     sdt = math.sin(w * dt)
@@ -41,16 +39,8 @@ def dense_full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Sinv, M, 
         c = math.cos(w * tk)
         s = math.sin(w * tk)
         for st in range(steps_per_sample):
-            c, s = c * cdt - s * sdt, s * cdt + c * sdt
-            for i in range(nl):
-                qa = 0.0
-                va = 0.0
-                for p in range(lrp[i], lrp[i + 1]):
-                    j = lci[p]
-                    qa += lval[p] * (q[j] + dt * v[j] + half * a[j])
-                    va += lval[p] * (v[j] + dt * a[j])
-                ql[i] = qa
-                vl[i] = va
+            c, s = c * cdt - s * sdt, s * cdt + c * sdt     # shaft angle at t_{n+1}
+            predict_local(q, v, a, dt, lrp, lci, lval, ql, vl)
             unbalance_force(c, s, ubp, fl)
             if rubp[7] != 0.0:
                 if rub_into(ql, vl, rubp, work, fl, diag):
@@ -73,22 +63,7 @@ def dense_full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Sinv, M, 
                 for j in range(n):
                     acc += Sinv[i, j] * rhs[j]
                 sol[i] = acc
-            for i in range(n):
-                anew = a0 * (sol[i] - q[i]) - a2 * v[i] - a3 * a[i]
-                v[i] += dt * (g1 * a[i] + gam * anew)
-                a[i] = anew
-                q[i] = sol[i]
-        out[k, 0] = q[lci[0]]
-        out[k, 1] = q[lci[1]]
-        out[k, 2] = q[lci[lrp[nl - 1]]]
-        out[k, 3] = 1.0 if anycontact else 0.0
-        out[k, 4] = diag[D_PEN]
-        out[k, 5] = diag[D_FN]
-        out[k, 6] = diag[D_OPEN]
-        bad = False
-        for i in range(n):
-            if not (abs(q[i]) < limit[i]):     # also catches NaN
-                bad = True
-        if bad:
+            newmark_update(sol, coef, dt, q, v, a)
+        if record_sample(k, q, lrp, lci, anycontact, diag, out, limit):
             return k
     return -1

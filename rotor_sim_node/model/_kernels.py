@@ -112,6 +112,52 @@ def local_forces(c, s, ql, vl, ubp, rubp, ck_on, ck, mask, work, fl, diag):
 
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def predict_local(q, v, a, dt, lrp, lci, lval, ql, vl):
+    """Local coordinates ql = Lambda q* and vl = Lambda v* at the second-order Taylor predictor
+    q* = q + dt v + dt^2/2 a, v* = v + dt a (Lambda in CSR: lrp, lci, lval)."""
+    half = 0.5 * dt * dt
+    for i in range(ql.shape[0]):
+        qa = 0.0
+        va = 0.0
+        for p in range(lrp[i], lrp[i + 1]):
+            j = lci[p]
+            qa += lval[p] * (q[j] + dt * v[j] + half * a[j])
+            va += lval[p] * (v[j] + dt * a[j])
+        ql[i] = qa
+        vl[i] = va
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def newmark_update(sol, coef, dt, q, v, a):
+    """q, v, a at t_{n+1} from the solved displacement sol (standard form, coef = [a0..a5, gamma])."""
+    a0, a2, a3, gam = coef[0], coef[2], coef[3], coef[6]
+    g1 = 1.0 - gam
+    for i in range(q.shape[0]):
+        anew = a0 * (sol[i] - q[i]) - a2 * v[i] - a3 * a[i]
+        v[i] += dt * (g1 * a[i] + gam * anew)
+        a[i] = anew
+        q[i] = sol[i]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def record_sample(k, q, lrp, lci, anycontact, diag, out, limit):
+    """out[k, :] (see full_run) from the state; True when some |q[i]| is not below limit[i] (or NaN)."""
+    nl = lrp.shape[0] - 1
+    out[k, 0] = q[lci[0]]
+    out[k, 1] = q[lci[1]]
+    out[k, 2] = q[lci[lrp[nl - 1]]]
+    out[k, 3] = 1.0 if anycontact else 0.0
+    out[k, 4] = diag[D_PEN]
+    out[k, 5] = diag[D_FN]
+    out[k, 6] = diag[D_OPEN]
+    bad = False
+    for i in range(q.shape[0]):
+        if not (abs(q[i]) < limit[i]):     # also catches NaN
+            bad = True
+    return bad
+
+
 @njit(cache=True, error_model="numpy")
 def full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Lc, Uc, dinv, Md, Dd, Fg, lrp, lci, lval,
              ubp, rubp, ck_on, ck, mask, work,
@@ -130,12 +176,10 @@ def full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Lc, Uc, dinv, M
     Returns -1 when done, else the sample index where the state left ``limit`` or
     stopped being finite.
     """
-    a0, a1, a2, a3, a4, a5, gam = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6]
-    g1 = 1.0 - gam
+    a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
     n = q.shape[0]
     nl = ql.shape[0]
     nd = Md.shape[0]
-    half = 0.5 * dt * dt
     w = ubp[1]
     cdt = math.cos(w * dt)
     sdt = math.sin(w * dt)
@@ -146,15 +190,7 @@ def full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Lc, Uc, dinv, M
         s = math.sin(w * tk)
         for st in range(steps_per_sample):
             c, s = c * cdt - s * sdt, s * cdt + c * sdt     # shaft angle at t_{n+1}
-            for i in range(nl):
-                qa = 0.0
-                va = 0.0
-                for p in range(lrp[i], lrp[i + 1]):
-                    j = lci[p]
-                    qa += lval[p] * (q[j] + dt * v[j] + half * a[j])
-                    va += lval[p] * (v[j] + dt * a[j])
-                ql[i] = qa
-                vl[i] = va
+            predict_local(q, v, a, dt, lrp, lci, lval, ql, vl)
             unbalance_force(c, s, ubp, fl)
             if rubp[7] != 0.0:
                 if rub_into(ql, vl, rubp, work, fl, diag):
@@ -172,23 +208,8 @@ def full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Lc, Uc, dinv, M
                 for p in range(lrp[i], lrp[i + 1]):
                     rhs[lci[p]] += lval[p] * fl[i]
             band_solve(Lc, Uc, dinv, rhs)
-            for i in range(n):
-                anew = a0 * (rhs[i] - q[i]) - a2 * v[i] - a3 * a[i]
-                v[i] += dt * (g1 * a[i] + gam * anew)
-                a[i] = anew
-                q[i] = rhs[i]
-        out[k, 0] = q[lci[0]]
-        out[k, 1] = q[lci[1]]
-        out[k, 2] = q[lci[lrp[nl - 1]]]
-        out[k, 3] = 1.0 if anycontact else 0.0
-        out[k, 4] = diag[D_PEN]
-        out[k, 5] = diag[D_FN]
-        out[k, 6] = diag[D_OPEN]
-        bad = False
-        for i in range(n):
-            if not (abs(q[i]) < limit[i]):     # also catches NaN
-                bad = True
-        if bad:
+            newmark_update(rhs, coef, dt, q, v, a)
+        if record_sample(k, q, lrp, lci, anycontact, diag, out, limit):
             return k
     return -1
 

@@ -28,7 +28,7 @@ import math
 
 from numba import njit
 
-from ._kernels import BAND, D_FN, D_OPEN, D_PEN, band_lu, band_solve, local_forces
+from ._kernels import BAND, D_FN, D_OPEN, D_PEN, band_lu, band_solve, local_forces, predict_local
 
 # slots of the profile state ``ps``
 PS_SEG, PS_WREF, PS_TH, PS_W, PS_A = 0, 1, 2, 3, 4
@@ -182,15 +182,7 @@ def varspeed_full_run(n_samples, sps, n0, t_origin, dt, tab, ps, coef, q, v, a,
             ubp[0] = ube[0] * w * w
             ubp[1] = w
             rubp[6] = w
-            for i in range(nl):
-                qa = 0.0
-                va = 0.0
-                for p in range(lrp[i], lrp[i + 1]):
-                    j = lci[p]
-                    qa += lval[p] * (q[j] + dt * v[j] + half * a[j])
-                    va += lval[p] * (v[j] + dt * a[j])
-                ql[i] = qa
-                vl[i] = va
+            predict_local(q, v, a, dt, lrp, lci, lval, ql, vl)
             if local_forces(c, s, ql, vl, ubp, rubp, ck_on, ck, mask, work, fl, diag):
                 anycontact = True
             tangential_unbalance(c, s, acc, ube, fl)
