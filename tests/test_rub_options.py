@@ -14,7 +14,7 @@ from rotor_sim_node.model.rub import rub_force, rub_force_py, rub_params
 
 @pytest.mark.parametrize("path, value, allowed", [
     ("damping.form", "viscous", "one of 'rayleigh', 'modal'"),
-    ("damping.torsional_ratio", 1.5, "[0.0, 1.0]"),
+    ("damping.torsional_ratio", 1.5, "[0, 1]"),
     ("rub.contact_damping_n_s_m", -1.0, ">= 0"),
     ("rub.contact_damping_n_s_m", float("nan"), "finite"),
 ])
@@ -111,6 +111,18 @@ def test_modal_damping_full_and_reduced_agree():
     f, r = run(cfg, 0.5, model="full"), run(cfg, 0.5, model="reduced")
     y = f.lateral_y_m - f.lateral_y_m.mean()
     assert np.max(np.abs(f.lateral_y_m - r.lateral_y_m)) < 1e-3 * np.max(np.abs(y))
+
+
+def test_modal_damping_couples_no_motion_family():
+    """Modal C is built family by family, so it is exactly zero between lateral, torsional and
+    axial DOFs and the reduced model keeps its per-block modes (modal_blocks; main's speed)."""
+    from rotor_sim_node.model.modal_blocks import dof_blocks
+    from rotor_sim_node.model.newmark import ReducedIntegrator
+    cfg = preset("paper", "rub").replace(**{"damping.form": "modal"})
+    s = assemble(cfg)
+    blk = dof_blocks(s.free)
+    assert np.all(s.C[blk[:, None] != blk[None, :]] == 0.0)
+    assert set(ReducedIntegrator(cfg).mode_blocks.tolist()) == {0, 1, 2}
 
 
 def _p(cs, mu=0.2):

@@ -5,8 +5,9 @@ angle 0. Period-2 means that samples one revolution apart differ (by more than
 1 % of the lateral RMS, the RMS of y - mean) while samples two revolutions apart
 agree (within 0.1 %); the same holds for the whole waveform. The vertical FFT
 over an even number of revolutions then has a line at 1/2X, at least 5 % of 1X.
-Each is checked at the paper's step and with the step halved; the slow tests also
-quarter it and compare the reduced model with the full order.
+Each is checked at the paper's step and with the step halved, and the reduced model (the
+streaming node's) against the full order at the paper's step; the slow tests also quarter
+the step and compare the reduced model at the finer steps.
 """
 import numpy as np
 import pytest
@@ -90,8 +91,8 @@ def test_period_2_and_half_x_hold_when_the_step_is_quartered(paper_step):
     assert abs(_half_x(q) - _half_x(paper_step)) < 0.05 * _half_x(paper_step)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("steps_per_degree", [50, 100, 200])
+@pytest.mark.parametrize("steps_per_degree", [50, pytest.param(100, marks=pytest.mark.slow),
+                                              pytest.param(200, marks=pytest.mark.slow)])
 def test_reduced_model_agrees_with_full_order(paper_step, steps_per_degree):
     red = _run(steps_per_degree, model="reduced")
     _poincare_checks(red)
