@@ -27,7 +27,7 @@ KAPPA = 6 * (1 + NU) / (7 + 6 * NU)
 
 def quiet(cfg, **extra):
     """Undamped, weightless, balanced variant for free-vibration checks."""
-    ch = {"damping.ratio": 0.0, "gravity.model": "off", "unbalance.eccentricity_m": 0.0}
+    ch = {"damping.ratio": 0.0, "damping.torsional_ratio": 0.0, "gravity.model": "off", "unbalance.eccentricity_m": 0.0}
     ch.update(extra)
     return cfg.replace(**ch)
 
