@@ -67,12 +67,17 @@ def test_paper_cases_with_the_estimated_torsional_frequency(paper_windows, case)
 
 def test_paper_features_tell_the_faults_apart(paper_windows):
     f = {c: _features(w) for c, w in paper_windows.items()}
-    # the crack whirls at 2X (elliptic, forward); rub harmonics are straight lines
-    assert f["crack"]["lat_2x_whirl"] > 0.2 and f["crack_rub"]["lat_2x_whirl"] > 0.2
+    # the crack whirls at 2X (elliptic, forward); rub harmonics are straight lines. With the period-2
+    # preset (issue 13: lateral zeta 0.35 %) crack_rub rubs 11 % of this window, not periodically, and
+    # the contact's straight-line 2X flattens the crack's 2X ellipse: minor axis 0.14 x 1X (the same
+    # from a plain FFT of y + iz), against 0.50 for the crack alone and 0.002 for the rub alone
+    assert f["crack"]["lat_2x_whirl"] > 0.2 and f["crack_rub"]["lat_2x_whirl"] > 0.1
+    assert f["crack_rub"]["lat_2x_whirl"] > 20 * f["rub"]["lat_2x_whirl"]
     assert f["rub"]["lat_2x_whirl"] < 0.01 and f["healthy"]["lat_2x_whirl"] < 1e-6
-    # the rub rings the torsional mode, modulated at 1X
+    # the rub rings the torsional mode, modulated at 1/2X: the preset's rub is period-2 (issue 13), so
+    # the contacts, and the ring they excite, repeat every two revolutions (the paper's Fig. 5)
     assert f["rub"]["tors_tn_share"] > 0.5
-    assert f["rub"]["tors_tn_mod_order"] == 1.0 and f["rub"]["tors_tn_mod_depth"] > 0.3
+    assert f["rub"]["tors_tn_mod_order"] == 0.5 and f["rub"]["tors_tn_mod_depth"] > 0.3
     assert f["crack"]["tors_tn_share"] < 0.01
     assert f["crack_rub"]["tors_tn_lateral"] > 10 * f["crack"]["tors_tn_lateral"]
     # the crack's torsional response: strong 1X and 2X
