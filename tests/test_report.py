@@ -25,7 +25,7 @@ BAG = ROOT / "bags" / "paper_rub.mcap"
 #: independently in tests/test_bags.py: 192 + 192 messages, 17280 samples at 5270.4 Hz, no gaps)
 GOLDEN_INFO = """\
 File:      {path}
-Size:      548.0 KiB, 7 MCAP chunk(s), profile 'ros2', complete
+Size:      705.7 KiB, 7 MCAP chunk(s), profile 'ros2', complete
 Messages:  384
 Duration:  3.262 s (log time)
 Topics:
