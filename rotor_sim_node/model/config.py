@@ -423,7 +423,7 @@ def _paper(case: str) -> RotorConfig:
     # centred stator is never touched. With 0.61 um (far inside any alignment tolerance) and the
     # default damping (zeta = 0.35 %) the rub case is period-2 (1/2X 10.7 % of 1X), touching the
     # stator in three short bounces per revolution near bottom dead centre, and crack_rub rubs
-    # longer; docs/model.md ("Rub preset") and docs/rub_regime.md give the maps behind the choice.
+    # longer; docs/model.md ("Why the stator is offset ...") and docs/rub_regime.md give the maps behind the choice.
     return RotorConfig(
         gravity=Gravity(model="disc"),
         crack=Crack(enabled=case in ("crack", "crack_rub")),
