@@ -18,7 +18,7 @@ from ._kernels import D_OPEN, crack_force, newmark_update, predict_local, record
 __all__ = ["dense_full_run"]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def dense_full_run(n_samples, steps_per_sample, t0, dt, coef, q, v, a, Sinv, M, D, Fg, lrp, lci, lval,
                    ubp, rubp, ck_on, ck, mask, work, ql, vl, fl, diag, y1, y2, rhs, sol, out, limit):
     """Newmark-beta, standard form (Bathe 9.2.4), dense: q_{n+1} = S^-1 (F + M y1 + D y2).
