@@ -40,7 +40,9 @@ def test_block_modes_are_the_modes_of_the_whole_system():
     assert np.array_equal(used, blk)                       # the FE rotor decouples the three blocks
     H = _state_matrix(s.M, s.K, D)
     assert np.abs(H @ X - X * lam).max() < 1e-9 * np.abs(lam).max() * np.abs(X).max()
-    assert np.abs(X @ Xinv - np.eye(2 * s.n)).max() < 1e-9
+    # inverse to round-off: |X X^-1 - I| within 10 eps cond(X) (cond ~3e7 at the preset's light damping,
+    # where forward and backward modes are nearly parallel: 1e-8, 1e-9 at 2 % damping)
+    assert np.abs(X @ Xinv - np.eye(2 * s.n)).max() < 10 * np.finfo(float).eps * np.linalg.cond(X)
     direct = np.sort_complex(sla.eigvals(H))
     assert np.allclose(np.sort_complex(lam), direct, rtol=1e-9, atol=1e-9 * np.abs(direct).max())
     n = s.n

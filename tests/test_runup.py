@@ -29,7 +29,11 @@ OPEN_CRACK_STRONG_HZ = 42.53        # spec rotor-model.md §5: first bending wit
 
 
 def _cfg(case="healthy"):
-    return preset("paper", case).replace(**{"integration.warmup_revolutions": 20.0})
+    """The paper case at 2 % lateral damping (the preset's before issue 13): the ramps below are slow
+    against the decay time 1/(zeta w) at the critical speed only with that much damping (at the
+    preset's 0.35 % it is 1 s, and 0.1 Hz/s crosses the half-power band 2 zeta f = 0.3 Hz in 3 s:
+    not quasi-steady). The integrator is tested, not the preset."""
+    return preset("paper", case).replace(**{"integration.warmup_revolutions": 20.0, "damping.ratio": 0.02})
 
 
 def _track(res):
