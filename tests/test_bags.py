@@ -59,7 +59,7 @@ def test_readme_sizes_are_the_files():
     import re
     text = (BAGS / "README.md").read_text()
     for case in CASES:
-        m = re.search(rf"^\| `paper_{case}.mcap` \|.*\| (\d+) KiB \| {case} x 12 \|$", text, re.M)
+        m = re.search(rf"^\| `paper_{case}.mcap` \|.*\| (\d+) KiB \| {case} x \d+[^|]* \|$", text, re.M)
         assert m and int(m.group(1)) == round(_bag(case).stat().st_size / 1024), case
     total = sum(_bag(c).stat().st_size for c in CASES)
     assert f"{total / 2**20:.1f} MiB in total" in text

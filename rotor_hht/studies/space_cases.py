@@ -12,7 +12,8 @@ Each case draws, from its own generator ``numpy.random.default_rng([seed, index]
   gives the paper's 24.28e-3 and 12.14e-3 kg m^2 at 6 kg); disc at mid-span, 14 elements;
 * its first bending critical f_c and first torsional f_t from the modal analysis of the
   uncracked rotor at standstill (:func:`rotor_sim_node.model.modal.natural_frequencies`);
-  Rayleigh damping 2 % at f_c and f_t of *this* rotor;
+  Rayleigh damping 2 % at f_c and f_t of *this* rotor, lateral and torsional alike (not the paper
+  preset's 0.35 % / 2 %: the space spans rotors, not the paper's period-2 rub);
 * speed U(0.2, 0.45) x f_c;
 * crack: none, or a breathing crack of depth a/d U(0.1, 0.45) next to the disc;
 * unbalance: the paper's eccentricity 1.0597e-5 m x 10^U(log 0.3, log 3) (0.3x-3x);
@@ -134,7 +135,8 @@ def rotor_config(case: SpaceCase):
     nf = natural_frequencies(base, speed_hz=0.0)
     f_c = float(min(nf["forward"] + nf["backward"]))
     f_t = float(nf["torsional"][0])
-    changes = {"speed_hz": case.speed_ratio * f_c, "damping.ratio": DAMPING_RATIO, "damping.f1_hz": f_c,
+    changes = {"speed_hz": case.speed_ratio * f_c, "damping.ratio": DAMPING_RATIO,
+               "damping.torsional_ratio": DAMPING_RATIO, "damping.form": "rayleigh", "damping.f1_hz": f_c,
                "damping.f2_hz": f_t, "unbalance.eccentricity_m": PAPER_ECCENTRICITY_M * case.unbalance_factor,
                "integration.model": "reduced",
                "integration.warmup_revolutions": warmup_revolutions(case.speed_ratio),

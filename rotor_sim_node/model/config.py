@@ -182,33 +182,53 @@ class Bearings:
         _validate_fields(self, "bearings.")
 
 
+DAMPING_FORMS = ("rayleigh", "modal")
+
+
 @dataclass(frozen=True)
 class Damping:
-    """Rayleigh damping C = a M + b K, fixed by a damping ratio at two frequencies.
+    """Structural damping of the shaft, of one of two forms (``form``), with one ratio for the
+    lateral (bending) and axial motion, ``ratio``, and one for the torsional motion,
+    ``torsional_ratio`` (the linear rotor does not couple torsion with the rest: M, K and Gt
+    have no torsion/lateral terms, so C may treat the two families apart).
 
-    The paper gives no damping. Default: zeta = 2 % at the first bending (43.9 Hz)
-    and the first torsional (95.4 Hz) natural frequencies (and less in between),
-    within the 1-5 % usual for a steel shaft on rolling-element bearings (e.g.
-    Friswell et al., *Dynamics of Rotating Machines*, 2010, §3.6 and §5.3 use
-    proportional damping of this order). 2 % rather than 1 % because the paper
-    describes the torsional ringing after each rub contact decaying before the next
-    contact: with 2 % the ring (95.4 Hz) loses 45 % of its amplitude per revolution
-    at 14.64 Hz, with 1 % only 26 %. ``ratio = 0`` makes the model undamped.
+    * ``rayleigh``: C = a M + b K on each family, (a, b) giving the family's ratio at the two
+      frequencies ``f1_hz`` and ``f2_hz`` (less in between, more outside).
+    * ``modal``: every undamped, non-rotating mode of (K, M) gets its family's ratio,
+      C = M Phi diag(2 zeta_i w_i) Phi^T M with Phi^T M Phi = I (e.g. Friswell et al.
+      2010, §3.6); ``f1_hz``, ``f2_hz`` are then unused. C is dense: the full-order
+      model then takes its dense Newmark path (slower; the reduced model is unaffected).
+
+    The paper gives no damping. Default: Rayleigh at the first bending (43.9 Hz) and the
+    first torsional (95.4 Hz) natural frequencies, lateral zeta = 0.35 %: a lightly
+    damped steel rotor on rigid bearings (no bearing damping; material and joint damping
+    only, typically 0.1-1 %). It is the damping at which the paper's rub case is period-2
+    with 1/2X above 5 % of 1X (issue 13; maps in docs/rub_regime.md): at 1-3 % the rub
+    case is period-1 or non-periodic at almost every stator offset. Torsional zeta = 2 %
+    (the drive and coupling damp the torsional mode), so that the torsional ring after a
+    rub contact decays before the next one as the paper describes: it loses 45 % of its
+    amplitude per revolution at 14.64 Hz (13 % at 0.35 %). Torsion does not act back on
+    the lateral rub motion (friction opposes the surface speed w R + v_t, v_t lateral),
+    so ``torsional_ratio`` leaves the rub case's period unchanged. Ratio 0 = undamped.
     """
 
-    ratio: float = _f(0.02, "Rayleigh damping ratio zeta at f1_hz and f2_hz (0 = undamped)", lo=0.0, hi=1.0)
-    f1_hz: float = _f(43.9, "First frequency where the damping ratio holds", "Hz", lo=0.0, lo_open=True)
-    f2_hz: float = _f(95.4, "Second frequency where the damping ratio holds", "Hz", lo=0.0, lo_open=True)
+    ratio: float = _f(0.0035, "Damping ratio zeta of the lateral and axial motion: Rayleigh at f1_hz and "
+                      "f2_hz, or of every such mode (modal); 0 = undamped", lo=0.0, hi=1.0)
+    torsional_ratio: float = _f(0.02, "Damping ratio of the torsional motion (as damping.ratio)", lo=0.0, hi=1.0)
+    f1_hz: float = _f(43.9, "First frequency where the Rayleigh damping ratio holds", "Hz", lo=0.0, lo_open=True)
+    f2_hz: float = _f(95.4, "Second frequency where the Rayleigh damping ratio holds", "Hz", lo=0.0, lo_open=True)
+    form: str = _f("rayleigh", "Damping form: rayleigh (C = aM + bK per motion family) or modal (every "
+                   "undamped mode its family's ratio)", choices=DAMPING_FORMS)
 
     def __post_init__(self):
         _validate_fields(self, "damping.")
         if self.f2_hz == self.f1_hz:
             _fail("damping.f2_hz", self.f2_hz, "a value different from damping.f1_hz")
 
-    def coefficients(self) -> tuple[float, float]:
-        """(a, b) of C = aM + bK with ratio zeta at f1 and f2."""
+    def coefficients(self, ratio: float | None = None) -> tuple[float, float]:
+        """(a, b) of C = aM + bK with the ratio zeta (default ``ratio``) at f1 and f2."""
         w1, w2 = 2 * math.pi * self.f1_hz, 2 * math.pi * self.f2_hz
-        z = self.ratio
+        z = self.ratio if ratio is None else ratio
         return 2 * z * w1 * w2 / (w1 + w2), 2 * z / (w1 + w2)
 
 
@@ -261,7 +281,12 @@ class Rub:
     """Rotor-stator rub at the disc (paper Eqs. 9-11, docs/model.md).
 
     e_r is measured from the stator centre, which sits at (offset_y, offset_z)
-    from the bearing centre line.
+    from the bearing centre line. Normal force in contact (e_r >= clearance):
+    F_N = max(0, k_s (e_r - clearance) + c_s de_r/dt), c_s = ``contact_damping_n_s_m``
+    (a Kelvin-Voigt contact; the clip keeps F_N >= 0: the stator never pulls).
+    ``c_s = 0`` is the paper's purely elastic law (Eq. 9). For scale, the disc mass
+    on k_s alone has the contact damping ratio c_s / (2 sqrt(k_s m)): c_s = 4583 N s/m
+    is 5 % at the paper's k_s and 6 kg.
     """
 
     enabled: bool = _f(False, "Rotor-stator rub at the disc present")
@@ -270,6 +295,8 @@ class Rub:
     friction: float = _f(0.2, "Coulomb friction coefficient", lo=0.0, hi=2.0)
     offset_y_m: float = _f(0.0, "Stator centre offset along y (up) from the bearing line", "m")
     offset_z_m: float = _f(0.0, "Stator centre offset along z from the bearing line", "m")
+    contact_damping_n_s_m: float = _f(0.0, "Contact damping c_s in F_N = max(0, k_s pen + c_s de/dt); "
+                                      "0 = elastic (paper)", "N s/m", lo=0.0)
 
     def __post_init__(self):
         _validate_fields(self, "rub.")
@@ -280,6 +307,9 @@ class Integration:
     """Newmark-beta settings and the model order.
 
     ``steps_per_degree``: integration steps per degree of shaft rotation (paper: 50).
+    ``warmup_revolutions``: integrated and discarded before the first sample; 100 is
+    6.6 time constants 1/(zeta w_1) of the first bending mode at the default damping
+    (15 revolutions each at 14.64 Hz), so transients are down to 0.14 %.
     ``model``: "full" (all FE DOFs) or "reduced" (modal truncation plus static
     correction at the disc and the crack element; needs gamma = 1/2,
     beta = 1/4). ``n_modes``: complex mode pairs kept by the reduced model.
@@ -288,7 +318,7 @@ class Integration:
     gamma: float = _f(0.5, "Newmark gamma", lo=0.5, hi=1.0)
     beta: float = _f(0.25, "Newmark beta, >= (gamma + 1/2)^2 / 4", lo=0.0, hi=0.5, lo_open=True)
     steps_per_degree: int = _f(50, "Integration steps per degree of shaft rotation (paper: 50)", lo=1, hi=10000)
-    warmup_revolutions: float = _f(20.0, "Revolutions integrated and discarded before the first sample",
+    warmup_revolutions: float = _f(100.0, "Revolutions integrated and discarded before the first sample",
                                    lo=0.0, hi=100000.0)
     model: str = _f("full", "Model order of batch runs and streams (the node's 'model' parameter overrides it)",
                     choices=("full", "reduced"))
@@ -388,14 +418,16 @@ CASES = ("healthy", "crack", "rub", "crack_rub")
 def _paper(case: str) -> RotorConfig:
     if case not in CASES:
         _fail("case", case, "one of " + ", ".join(CASES))
-    # Stator centre 0.5 um above the bearing centre line: with the disc weight only, sag plus
+    # Stator centre 0.61 um above the bearing centre line: with the disc weight only, sag plus
     # unbalance orbit reach 106.84 um, 0.16 um short of the stated clearance of 107 um, so a
-    # centred stator is never touched; 0.5 um (far inside any alignment tolerance) makes the rub
-    # and crack_rub cases rub intermittently near bottom dead centre (docs/model.md, "Rub preset").
+    # centred stator is never touched. With 0.61 um (far inside any alignment tolerance) and the
+    # default damping (zeta = 0.35 %) the rub case is period-2 (1/2X 10.7 % of 1X), touching the
+    # stator in three short bounces per revolution near bottom dead centre, and crack_rub rubs
+    # longer; docs/model.md ("Why the stator is offset ...") and docs/rub_regime.md give the maps behind the choice.
     return RotorConfig(
         gravity=Gravity(model="disc"),
         crack=Crack(enabled=case in ("crack", "crack_rub")),
-        rub=Rub(enabled=case in ("rub", "crack_rub"), offset_y_m=0.5e-6),
+        rub=Rub(enabled=case in ("rub", "crack_rub"), offset_y_m=0.61e-6),
     )
 
 

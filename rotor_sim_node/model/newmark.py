@@ -19,14 +19,14 @@ import math
 import numpy as np
 
 from . import _kernels as kr
+from ._dense_kernels import dense_full_run
 from .assembly import TX, RotorSystem, V, W, assemble
 from .config import RotorConfig
 from .modal_blocks import coordinate_blocks, dof_blocks, state_modes
 from .rub import rub_params
 
 __all__ = ["SimulationDiverged", "LocalForces", "FullIntegrator", "ReducedIntegrator", "make_integrator",
-           "band_factors",
-           "OUT_CHANNELS"]
+           "band_factors", "OUT_CHANNELS"]
 
 OUT_CHANNELS = ("lateral_y_m", "lateral_z_m", "torsional_rad", "contact", "penetration_m",
                 "normal_force_n", "crack_open_fraction")
@@ -240,9 +240,11 @@ class _Base:
 
 
 class FullIntegrator(_Base):
-    """All FE DOFs, Newmark-beta with constant effective matrix (docs/model-formulas.md §2.3, option 2)."""
+    """All FE DOFs, Newmark-beta with constant effective matrix (docs/model-formulas.md §2.3, option 2):
+    banded kernel ``kr.full_run``, or ``dense_full_run`` if S is dense (modal damping) or ``dense=True``."""
 
-    def __init__(self, cfg: RotorConfig, initial: str = "steady"):
+    def __init__(self, cfg: RotorConfig, initial: str = "steady", dense: bool = False):
+        self._force_dense = bool(dense)
         super().__init__(cfg, initial)
         s = self.sys
         n = s.n
@@ -277,9 +279,11 @@ class FullIntegrator(_Base):
         S = self.coef[0] * self.Mp + self.coef[1] * self.Dp + self.Kp
         n = S.shape[0]
         bw = max(abs(i - j) for i, j in zip(*np.nonzero(S)))
-        if bw > kr.BAND or n <= kr.BAND:
-            raise ValueError(f"effective matrix half-bandwidth {bw} (n = {n}): the kernel needs <= {kr.BAND} "
-                             "and more than that many DOFs")
+        self.dense = self._force_dense or bw > kr.BAND or n <= kr.BAND   # modal damping: dense C
+        if self.dense:
+            self.Sinv = np.ascontiguousarray(np.linalg.inv(S))
+            self.y1, self.y2, self.rhs, self.sol = (np.zeros(n) for _ in range(4))
+            return
         self.Lc, self.Uc, self.dinv = band_factors(S)
         p = kr.BAND
 
@@ -301,9 +305,16 @@ class FullIntegrator(_Base):
         out = np.zeros((n_samples, len(OUT_CHANNELS)))
         lf = self.lf
         t_start = self.t
-        bad = kr.full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a, self.Lc,
-                          self.Uc, self.dinv, self.Md, self.Dd, self.Fp, lf.lrp, self.lci, lf.lval, *lf.args(), lf.ql, lf.vl,
-                          lf.fl, lf.diag, self.y1, self.y2, self.rhs, out, self.dof_limit)
+        if self.dense:
+            bad = dense_full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a,
+                                 self.Sinv, self.Mp, self.Dp, self.Fp, lf.lrp, self.lci, lf.lval, *lf.args(),
+                                 lf.ql, lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.rhs, self.sol, out,
+                                 self.dof_limit)
+        else:
+            bad = kr.full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a, self.Lc,
+                              self.Uc, self.dinv, self.Md, self.Dd, self.Fp, lf.lrp, self.lci, lf.lval,
+                              *lf.args(), lf.ql, lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.rhs, out,
+                              self.dof_limit)
         self.t = t_start + n_samples * self.spd * self.dt
         self._check(bad, out, t_start, self._worst_dof() if bad >= 0 else None)
         return out

@@ -136,6 +136,9 @@ class VariableSpeedIntegrator:
                               g / b - 1, dt / 2 * (g / b - 2), g])
         self.S0 = self.coef[0] * self.Mp + self.coef[1] * self.Cp + self.Kp
         S = self.S0 + self.coef[1] * 100.0 * self.Gp
+        if cfg.damping.form != "rayleigh":     # modal damping makes C dense: no banded factors
+            raise ConfigError(f"damping.form = {cfg.damping.form!r} is invalid at variable speed: allowed "
+                              "'rayleigh' (modal damping runs at constant speed only)")
         bw = max(abs(i - j) for i, j in zip(*np.nonzero(S)))
         if bw > kr.BAND or n <= kr.BAND:
             raise ValueError(f"effective matrix half-bandwidth {bw} (n = {n}): the kernel needs <= {kr.BAND}")
