@@ -16,7 +16,7 @@ from msgs_util.cdr import chunk_from_cdr, chunk_to_cdr
 from msgs_util.chunk import Chunk
 from msgs_util.mcap_read import read_raw
 from msgs_util.mcap_write import McapError, McapRecorder
-from msgs_util.topics import MSG_TYPE, VIBRATION_TOPIC
+from msgs_util.topics import MSG_TYPE, VIBRATION_TOPIC, topic_matches
 
 # --------------------------------------------------------------------------- benchmark
 
@@ -61,7 +61,7 @@ def _tiled_recording(src: Path, dst: Path, seconds: float) -> Path:
     from msgs_util.topics import GROUND_TRUTH_TOPIC
     msgs = [(r.topic, r.log_time_ns, chunk_from_cdr(r.data)) for r in read_raw(src, [VIBRATION_TOPIC,
                                                                                       GROUND_TRUTH_TOPIC])]
-    vib = [c for t, _, c in msgs if t == VIBRATION_TOPIC]
+    vib = [c for t, _, c in msgs if topic_matches(VIBRATION_TOPIC, t)]      # recorded as /rotor/vibration
     if not vib:
         raise McapError(f"{src}: no {VIBRATION_TOPIC} messages to benchmark")
     n = vib[-1].end_index - vib[0].first_index
@@ -74,7 +74,7 @@ def _tiled_recording(src: Path, dst: Path, seconds: float) -> Path:
         for k in range(reps):
             for topic, log_ns, c in msgs:
                 data = c.data
-                if topic == VIBRATION_TOPIC:
+                if topic_matches(VIBRATION_TOPIC, topic):
                     data = data.copy()
                     data[:, c.channels.index("shaft_angle")] += k * n * step
                 cc = Chunk(c.channels, c.units, c.fs, c.first_index + k * n, c.t0 + k * n / c.fs, data, c.meta)
