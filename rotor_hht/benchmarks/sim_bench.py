@@ -4,7 +4,9 @@ Per case and model: the real-time factor (simulated seconds per wall-clock
 second) at the configured step on one core, after warm-up and compilation; the
 reduced model's RMS difference from the full order over four steady
 revolutions (relative to the RMS of the full order's dynamic part); for cases
-that rub, the largest difference in the per-revolution contact windows. Also
+that rub, the largest difference in the per-revolution contact windows. A motion
+that is not periodic (crack_rub at the paper preset) is compared by statistics
+of 32 revolutions instead, as no two integrations of it follow one trajectory. Also
 the peak memory of a 100-revolution batch run and the time a fresh process
 needs to its first sample (compiled code cached).
 """
@@ -21,6 +23,8 @@ import numpy as np
 from rotor_sim_node.model.config import CASES, RotorConfig, preset
 from rotor_sim_node.model.newmark import make_integrator
 from rotor_sim_node.model.simulate import run
+
+from ..studies.rub_waveform import order_amplitudes, period
 
 __all__ = ["bench", "format_report", "contact_windows", "cpu_name"]
 
@@ -87,21 +91,49 @@ def _window_diff(a, b) -> float | None:
     return d
 
 
+#: revolutions of each model's steady run in the accuracy check
+ACCURACY_REVS = 32
+
+
+def _stats(res) -> dict:
+    """What stays comparable when trajectories do not (a motion that is not periodic)."""
+    y = res.lateral_y_m
+    spans = [w for w in contact_windows(res.contact) if w is not None]
+    o, a = order_amplitudes(y)
+    return {"contact_fraction": float(np.mean(res.contact)),
+            "contact_range_deg": [min(w[0] for w in spans), max(w[1] for w in spans)] if spans else None,
+            "y_rms_dynamic_m": float(np.sqrt(np.mean((y - y.mean()) ** 2))),
+            "one_x_m": float(a[np.argmin(np.abs(o - 1.0))])}
+
+
 def _accuracy(cfg: RotorConfig) -> dict:
-    full = run(cfg, 4, model="full")
-    red = run(cfg, 4, model="reduced")
+    """Reduced against full order after the same warm-up.
+
+    Periodic motion (every case but a non-periodic rub): RMS difference over the first four
+    steady revolutions and the per-revolution contact windows. Motion that is not periodic
+    (``rub_waveform.period`` of the full order's y = 0 over ACCURACY_REVS revolutions)
+    separates from any other integration of it, so the figures are statistics of the
+    ACCURACY_REVS revolutions: contact fraction, contact range, y RMS and the 1X line.
+    """
+    full = run(cfg, ACCURACY_REVS, model="full")
+    red = run(cfg, ACCURACY_REVS, model="reduced")
+    n4 = 4 * 360
     err = {}
     for ch in _CHANNELS:
-        a, b = getattr(full, ch), getattr(red, ch)
+        a, b = getattr(full, ch)[:n4], getattr(red, ch)[:n4]
         scale = np.sqrt(np.mean((a - a.mean()) ** 2))
         if scale > 0:
             err[ch] = float(np.sqrt(np.mean((a - b) ** 2)) / scale)
-    out = {"rms_error": err}
+    p = period(full.lateral_y_m)
+    out = {"rms_error": err, "period_full": p, "period_reduced": period(red.lateral_y_m)}
     if cfg.rub.enabled:
-        wf, wr = contact_windows(full.contact), contact_windows(red.contact)
+        wf, wr = contact_windows(full.contact[:n4]), contact_windows(red.contact[:n4])
         out["contact_windows_full_deg"] = wf
         out["contact_windows_reduced_deg"] = wr
         out["contact_window_max_diff_deg"] = _window_diff(wf, wr)
+    if p == 0:
+        out["statistics_full"] = _stats(full)
+        out["statistics_reduced"] = _stats(red)
     return out
 
 
@@ -154,13 +186,23 @@ def format_report(r: dict) -> str:
     lines = [f"rotor-hht bench on {r['machine']['cpu']} (1 core of {r['machine']['cpu_count']}), "
              f"Python {r['machine']['python']}",
              "real-time factor, best (median) of short segments; reduced-model error: RMS difference "
-             "from the full order over 4 revolutions / RMS of the full order's dynamic part",
+             "from the full order over 4 steady revolutions / RMS of the full order's dynamic part "
+             "(period of each model's y over 32 revolutions; 0 = not periodic)",
              f"{'case':10s} {'full x RT':>14s} {'reduced x RT':>15s}  reduced error"]
     for case, e in r["cases"].items():
-        err = ", ".join(f"{k.rsplit('_', 1)[0]} {v * 100:.2g}%" for k, v in e["rms_error"].items())
         fu, re_ = e["full_rtf"], e["reduced_rtf"]
-        lines.append(f"{case:10s} {fu['best']:6.2f} ({fu['median']:5.2f}) {re_['best']:7.2f} ({re_['median']:5.2f})  "
-                     f"{err}")
+        speed = f"{case:10s} {fu['best']:6.2f} ({fu['median']:5.2f}) {re_['best']:7.2f} ({re_['median']:5.2f})  "
+        if "statistics_full" in e:
+            sf, sr = e["statistics_full"], e["statistics_reduced"]
+            rng = lambda x: "-" if x is None else f"{x[0]}-{x[1]} deg"  # noqa: E731
+            lines.append(speed + f"not periodic: statistics of {ACCURACY_REVS} revolutions, full / reduced:")
+            lines.append(f"{'':10s} contact {100 * sf['contact_fraction']:.1f} / {100 * sr['contact_fraction']:.1f} % "
+                         f"of samples, over {rng(sf['contact_range_deg'])} / {rng(sr['contact_range_deg'])}, "
+                         f"y RMS {sf['y_rms_dynamic_m'] * 1e6:.3f} / {sr['y_rms_dynamic_m'] * 1e6:.3f} um, "
+                         f"1X {sf['one_x_m'] * 1e6:.3f} / {sr['one_x_m'] * 1e6:.3f} um")
+            continue
+        err = ", ".join(f"{k.rsplit('_', 1)[0]} {v * 100:.2g}%" for k, v in e["rms_error"].items())
+        lines.append(speed + f"{err} (period {e['period_full']} / {e['period_reduced']})")
         if "contact_window_max_diff_deg" in e:
             lines.append(f"{'':10s} contact windows (deg, per rev): full {e['contact_windows_full_deg']}")
             lines.append(f"{'':10s} reduced {e['contact_windows_reduced_deg']}; "
