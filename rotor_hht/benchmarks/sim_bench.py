@@ -93,6 +93,8 @@ def _window_diff(a, b) -> float | None:
 
 #: revolutions of each model's steady run in the accuracy check
 ACCURACY_REVS = 32
+#: relative change of the stator offset of the full-order reference run of a non-periodic case
+PERTURBATION = 1e-9
 
 
 def _stats(res) -> dict:
@@ -113,7 +115,10 @@ def _accuracy(cfg: RotorConfig) -> dict:
     steady revolutions and the per-revolution contact windows. Motion that is not periodic
     (``rub_waveform.period`` of the full order's y = 0 over ACCURACY_REVS revolutions)
     separates from any other integration of it, so the figures are statistics of the
-    ACCURACY_REVS revolutions: contact fraction, contact range, y RMS and the 1X line.
+    ACCURACY_REVS revolutions: contact fraction, contact range, y RMS and the 1X line, with
+    the spread of the same statistics between the full order and the full order with the
+    stator offset changed by PERTURBATION (what sampling a non-periodic motion over
+    ACCURACY_REVS revolutions gives by itself).
     """
     full = run(cfg, ACCURACY_REVS, model="full")
     red = run(cfg, ACCURACY_REVS, model="reduced")
@@ -134,6 +139,9 @@ def _accuracy(cfg: RotorConfig) -> dict:
     if p == 0:
         out["statistics_full"] = _stats(full)
         out["statistics_reduced"] = _stats(red)
+        # the yardstick: the same full-order model with the stator offset changed in the 9th digit
+        bumped = cfg.replace(**{"rub.offset_y_m": cfg.rub.offset_y_m * (1.0 + PERTURBATION)})
+        out["statistics_full_perturbed"] = _stats(run(bumped, ACCURACY_REVS, model="full"))
     return out
 
 
@@ -193,13 +201,14 @@ def format_report(r: dict) -> str:
         fu, re_ = e["full_rtf"], e["reduced_rtf"]
         speed = f"{case:10s} {fu['best']:6.2f} ({fu['median']:5.2f}) {re_['best']:7.2f} ({re_['median']:5.2f})  "
         if "statistics_full" in e:
-            sf, sr = e["statistics_full"], e["statistics_reduced"]
-            rng = lambda x: "-" if x is None else f"{x[0]}-{x[1]} deg"  # noqa: E731
-            lines.append(speed + f"not periodic: statistics of {ACCURACY_REVS} revolutions, full / reduced:")
-            lines.append(f"{'':10s} contact {100 * sf['contact_fraction']:.1f} / {100 * sr['contact_fraction']:.1f} % "
-                         f"of samples, over {rng(sf['contact_range_deg'])} / {rng(sr['contact_range_deg'])}, "
-                         f"y RMS {sf['y_rms_dynamic_m'] * 1e6:.3f} / {sr['y_rms_dynamic_m'] * 1e6:.3f} um, "
-                         f"1X {sf['one_x_m'] * 1e6:.3f} / {sr['one_x_m'] * 1e6:.3f} um")
+            st = (e["statistics_full"], e["statistics_reduced"], e["statistics_full_perturbed"])
+            rng = lambda x: "-" if x is None else f"{x[0]}-{x[1]}"  # noqa: E731
+            lines.append(speed + f"not periodic: statistics of {ACCURACY_REVS} revolutions, "
+                         f"full / reduced / full with the offset x (1 + {PERTURBATION:g}):")
+            joined = lambda key, k, fmt: " / ".join(format(x[key] * k, fmt) for x in st)  # noqa: E731
+            lines.append(f"{'':10s} contact {joined('contact_fraction', 100, '.1f')} % of samples, over "
+                         f"{' / '.join(rng(x['contact_range_deg']) for x in st)} deg, "
+                         f"y RMS {joined('y_rms_dynamic_m', 1e6, '.3f')} um, 1X {joined('one_x_m', 1e6, '.3f')} um")
             continue
         err = ", ".join(f"{k.rsplit('_', 1)[0]} {v * 100:.2g}%" for k, v in e["rms_error"].items())
         lines.append(speed + f"{err} (period {e['period_full']} / {e['period_reduced']})")
