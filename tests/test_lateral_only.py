@@ -87,3 +87,23 @@ def test_features_of_the_lateral_channels_do_not_see_the_torsional_one(rub):
     g, _ = compute_features(*args, 5 * a["torsional_rad"][sl][::-1], fs, 14.64,
                             shaft_angle_deg=a["shaft_angle_deg"][sl])
     assert drop_torsional(f) == drop_torsional(g)
+
+
+def test_the_nodes_channel_mode_leaves_channels_out(rub, tmp_path):
+    """hht_monitor_node's channel_mode (hht_monitor_node.params): 'lateral' ignores a torsional channel the
+    stream carries, and says so; an unknown mode is one clear error (analyze --config checks it too)."""
+    from hht_monitor_node.params import CHANNEL_MODES, SPECS
+    from rotor_hht.cli_checks import CliError
+    from rotor_hht.monitor_config import load_monitor_params
+    a, fs = rub
+    spec = SPECS["channel_mode"]
+    assert spec.default == "auto" and spec.read_only and set(spec.choices) == set(CHANNEL_MODES)
+    results, _ = run_arrays(a, fs, channels=CHANNEL_MODES["lateral"])
+    lateral, _ = run_arrays({k: v for k, v in a.items() if k != "torsional_rad"}, fs)
+    assert [(r.mode, r.note, r.scores) for r in results] == [(r.mode, r.note, r.scores) for r in lateral]
+    one, _ = run_arrays(a, fs, channels=CHANNEL_MODES["one_probe"])
+    assert {r.mode for r in one} == {"one_probe"}
+    p = tmp_path / "m.yaml"
+    p.write_text("channel_mode: sideways\n")
+    with pytest.raises(CliError, match=r"channel_mode = 'sideways' is invalid: allowed one of 'auto'"):
+        load_monitor_params(p)
