@@ -41,6 +41,10 @@ from rotor_hht.netns import _ensure_netns, _pending_loop_guard, ensure_netns, in
 __all__ = ["DEFAULT_RECORD_TOPICS", "FAULT_TOPIC"]
 
 
+#: how long ``rotor-hht run`` waits to hear the monitor before it starts the simulator anyway
+MONITOR_MATCH_TIMEOUT_S = 60.0
+
+
 def _fail(msg: str) -> int:
     print(f"rotor-hht: error: {msg}", file=sys.stderr)
     return 2
@@ -369,19 +373,38 @@ def _cmd_run(args) -> int:
 
     fault_sub = None
     code = 0
+
+    def listen(t: float) -> None:
+        nonlocal fault_sub
+        rclpy.spin_once(node, timeout_sec=t)
+        if fault_sub is None and node.get_publishers_info_by_topic(fault_topic):
+            # QoS of the monitor's publisher (TRANSIENT_LOCAL, depth 1)
+            fault_sub = node.create_subscription(String, fault_topic, on_fault,
+                                                 _matching_qos(node, fault_topic, depth=100))
+
     try:
-        for name, cmd in cmds:
+        for name, cmd in cmds[:-1]:                 # recorder and monitor first
             p = _popen_in_group(cmd, env, pgid)
             pgid = pgid or p.pid
             procs[name] = p
+        if have_monitor:
+            # the simulator starts once this process hears the monitor: the fault topic keeps only the
+            # last decision, so one published before the match would be lost (discovery of a new
+            # participant can take seconds on a loaded machine)
+            deadline = time.monotonic() + MONITOR_MATCH_TIMEOUT_S
+            while not (fault_sub is not None and fault_sub.get_publisher_count() > 0) and not stop.stopped:
+                if any(p.poll() is not None for p in procs.values()) or time.monotonic() > deadline:
+                    print("rotor-hht run: the monitor's decisions are not heard yet; starting the simulator "
+                          "anyway (early decisions may not be printed)", file=sys.stderr)
+                    break
+                listen(0.05)
+        name, cmd = cmds[-1]
+        p = _popen_in_group(cmd, env, pgid)
+        pgid = pgid or p.pid
+        procs[name] = p
         sim = procs["rotor_sim_node"]
         while sim.poll() is None and not stop.stopped:
-            rclpy.spin_once(node, timeout_sec=0.1)
-            if fault_sub is None and node.get_publishers_info_by_topic(fault_topic):
-                # QoS of the monitor's publisher: with TRANSIENT_LOCAL the decision published before
-                # the match is not lost (a new participant can take seconds to discover an older one).
-                fault_sub = node.create_subscription(String, fault_topic, on_fault,
-                                                     _matching_qos(node, fault_topic, depth=100))
+            listen(0.1)
             dead = [n for n, p in procs.items() if p is not sim and p.poll() is not None]
             if dead:
                 print(f"rotor-hht run: {', '.join(dead)} exited early (rc "
@@ -393,7 +416,7 @@ def _cmd_run(args) -> int:
         # the monitor may still be working through the last chunks: listen a little longer
         t_end = time.monotonic() + (2.0 if code == 0 and not stop.stopped else 0.0)
         while time.monotonic() < t_end and not stop.stopped:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            listen(0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
