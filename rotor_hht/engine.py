@@ -30,7 +30,7 @@ import math
 import os
 from typing import Any, Callable, Sequence
 
-__all__ = ["EngineError", "run_batches", "default_batch_size", "TASKS_PER_WORKER", "local_cluster", "WORKER_ENV", "QUIET_CONFIG"]
+__all__ = ["EngineError", "run_batches", "default_batch_size", "TASKS_PER_WORKER", "local_cluster", "WORKER_ENV", "QUIET_CONFIG", "PRE_SPAWN_ENVIRON"]
 
 #: Dask settings of a local cluster: no statistical profiler, and the event-loop tick, memory and
 #: system monitors at 1-2 s instead of 20-500 ms. An idle 2-worker cluster then costs about 2 %
@@ -77,13 +77,22 @@ def _check(workers, scheduler, batch_size) -> None:
         raise EngineError(f"batch_size = {batch_size!r} is invalid: allowed an integer >= 1")
 
 
+#: Environment the nanny sets before it spawns a worker: dask's default without
+#: ``MALLOC_TRIM_THRESHOLD_=65536``. Setting that threshold turns off glibc's dynamic mmap
+#: threshold, so every large array a point allocates (the runs' sample arrays) is a fresh mmap
+#: with its pages faulted in again; the sweep points then took about 15 % longer in a worker than
+#: in one process (``rotor-hht bench-sweep``: speed-up 1.57-1.71x with it, 1.89-1.95x without).
+#: The memory it would hand back is a few arrays per worker.
+PRE_SPAWN_ENVIRON = {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}
+
+
 def local_cluster(n_workers: int | None = None):
     """A LocalCluster on 127.0.0.1: ``n_workers`` single-threaded processes, no dashboard."""
     import dask
     from distributed import LocalCluster
     n = n_workers or (os.cpu_count() or 1)
     # the scheduler serves its HTTP routes even without a dashboard: on 127.0.0.1 and a free port
-    with dask.config.set(QUIET_CONFIG):
+    with dask.config.set({**QUIET_CONFIG, "distributed.nanny.pre-spawn-environ": dict(PRE_SPAWN_ENVIRON)}):
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                             scheduler_port=0, dashboard_address=None, env=dict(WORKER_ENV),
                             scheduler_kwargs={"dashboard_address": "127.0.0.1:0", "dashboard": False},
