@@ -239,3 +239,24 @@ def test_node_parameters_exist():
     own = {s.name: s for s in node_specs()}
     assert own["output_rate_hz"].default == 5270.4 and own["output_rate_hz"].read_only
     assert own["max_accel_hz_s"].default > 0 and not own["max_accel_hz_s"].read_only
+
+
+def test_divergence_at_variable_speed_names_the_dof_in_its_own_unit():
+    """The case of test_model's divergence test (static sag beyond the clearance, a coarse step) on the
+    variable-speed path: one error naming the worst DOF, a rotation against its bound in rad and a
+    displacement against the metre bound, never a rotation compared with a length."""
+    from rotor_sim_node.model.newmark import SimulationDiverged
+    cfg = preset("paper", "rub").replace(**{"rub.stator_stiffness_n_m": 1e14, "rub.offset_y_m": 3e-6,
+                                            "integration.steps_per_degree": 2,
+                                            "integration.warmup_revolutions": 4})
+    with pytest.raises(SimulationDiverged) as exc:
+        run_profile(cfg, "constant:14.64:0.5", 5270.4)
+    msg = str(exc.value)
+    assert "speed 14.64 Hz" in msg, msg
+    m = __import__("re").search(r"node \d+ (axial u|lateral v \(y\)|lateral w \(z\)|torsion thx|rotation th[yz]) = "
+                                r"\S+ (m|rad) \(limit (\S+) (m|rad)", msg)
+    assert m, msg
+    assert m.group(2) == m.group(4)                       # value and bound in the same unit
+    assert (m.group(2) == "rad") == (m.group(1) in ("torsion thx", "rotation thy", "rotation thz"))
+    if m.group(2) == "rad":
+        assert float(m.group(3)) == 0.5

@@ -28,7 +28,7 @@ import math
 
 from numba import njit
 
-from ._kernels import BAND, D_FN, D_OPEN, D_PEN, band_lu, band_solve, local_forces, predict_local
+from ._kernels import BAND, band_lu, band_solve, local_forces, predict_local, record_sample
 
 # slots of the profile state ``ps``
 PS_SEG, PS_WREF, PS_TH, PS_W, PS_A = 0, 1, 2, 3, 4
@@ -153,7 +153,7 @@ def varspeed_full_run(n_samples, sps, n0, t_origin, dt, tab, ps, coef, q, v, a,
     while it is not zero, i.e. while the speed changes). M, C, Gt by diagonals (Md[k, i] = M[i, i + k -
     BAND]); Dd is D_ref so stored, rebuilt with the factors; y1, y2, y3 padded by BAND at both ends.
     out[k, :] = [disc y, disc z, disc thx, contact, penetration, F_N, open fraction]. Returns -1,
-    else the sample index where the state left ``limit`` or stopped being finite.
+    else the sample index where the state left ``limit`` (per DOF, as ``_kernels.full_run``) or stopped being finite.
     """
     a0, a1, a2, a3, a4, a5, gam = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6]
     g1 = 1.0 - gam
@@ -211,17 +211,6 @@ def varspeed_full_run(n_samples, sps, n0, t_origin, dt, tab, ps, coef, q, v, a,
                 v[i] += dt * (g1 * a[i] + gam * anew)
                 a[i] = anew
                 q[i] = rhs[i]
-        out[k, 0] = q[lci[0]]
-        out[k, 1] = q[lci[1]]
-        out[k, 2] = q[lci[lrp[nl - 1]]]
-        out[k, 3] = 1.0 if anycontact else 0.0
-        out[k, 4] = diag[D_PEN]
-        out[k, 5] = diag[D_FN]
-        out[k, 6] = diag[D_OPEN]
-        bad = False
-        for i in range(n):
-            if not (abs(q[i]) < limit):     # also catches NaN
-                bad = True
-        if bad:
+        if record_sample(k, q, lrp, lci, anycontact, diag, out, limit):
             return k
     return -1

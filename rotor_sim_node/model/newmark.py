@@ -157,6 +157,22 @@ def _limit_text(cfg: RotorConfig) -> str:
 _COMP = {0: ("axial u", "m"), 1: ("lateral v (y)", "m"), 2: ("lateral w (z)", "m"), 3: ("torsion thx", "rad"),
          4: ("rotation thy", "rad"), 5: ("rotation thz", "rad")}
 
+def dof_limits(free: np.ndarray, limit_m: float) -> np.ndarray:
+    """Per free DOF (assembly order) the bound of |q|: ``limit_m`` for displacements (m),
+    ROTATION_LIMIT_RAD for rotations (rad)."""
+    return np.where((free % 6) >= TX, ROTATION_LIMIT_RAD, limit_m)
+
+
+def worst_dof(cfg: RotorConfig, free: np.ndarray, q: np.ndarray, dof_limit: np.ndarray) -> str:
+    """The DOF furthest beyond its bound, its value and bound in its own unit (``free``: the
+    global DOF number of each entry of ``q``)."""
+    ratio = np.where(np.isfinite(q), np.abs(q) / dof_limit, np.inf)
+    i = int(np.argmax(ratio))
+    dof = int(free[i])
+    name, unit = _COMP[dof % 6]
+    lim = f"{dof_limit[i]:g} {unit}" if unit == "rad" else f"{dof_limit[i]:g} m = {_limit_text(cfg)}"
+    return f"node {dof // 6} {name} = {q[i]:.4g} {unit} (limit {lim})"
+
 
 def band_factors(S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """LU factors of a banded matrix (half-bandwidth <= kr.BAND, no pivoting) in the layout of
@@ -264,8 +280,7 @@ class FullIntegrator(_Base):
         self.Dp = s.damping_matrix(self.w)[ix]
         self.q = self.q0[self.perm].copy()
         self.v = self.v0[self.perm].copy()
-        rot = (s.free % 6) >= TX
-        self.dof_limit = np.where(rot, ROTATION_LIMIT_RAD, self.limit)[self.perm]
+        self.dof_limit = dof_limits(s.free, self.limit)[self.perm]
         self._build()
         # consistent initial acceleration: M a = F - D v - K q
         f = self.Lp.T @ self.lf.evaluate(0.0, self.Lp @ self.q, self.Lp @ self.v)
@@ -320,14 +335,7 @@ class FullIntegrator(_Base):
         return out
 
     def _worst_dof(self) -> str:
-        """The DOF furthest beyond its bound (its value and bound in its own unit)."""
-        ratio = np.where(np.isfinite(self.q), np.abs(self.q) / self.dof_limit, np.inf)
-        i = int(np.argmax(ratio))
-        dof = int(self.sys.free[self.perm[i]])
-        name, unit = _COMP[dof % 6]
-        lim = (f"{self.dof_limit[i]:g} {unit}" if unit == "rad"
-               else f"{self.dof_limit[i]:g} m = {_limit_text(self.cfg)}")
-        return f"node {dof // 6} {name} = {self.q[i]:.4g} {unit} (limit {lim})"
+        return worst_dof(self.cfg, self.sys.free[self.perm], self.q, self.dof_limit)
 
     def state(self):
         """Physical state (q, v) on the free DOFs (assembly order)."""

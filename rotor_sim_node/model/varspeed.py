@@ -34,7 +34,7 @@ from . import _kernels as kr
 from . import _varspeed_kernels as vk
 from .assembly import TX, assemble
 from .config import ConfigError, RotorConfig
-from .newmark import OUT_CHANNELS, LocalForces, SimulationDiverged
+from .newmark import OUT_CHANNELS, LocalForces, SimulationDiverged, _limit, dof_limits, worst_dof
 from .speed_profile import SpeedProfile, parse_profile, profile_eval_py
 
 __all__ = ["VariableSpeedIntegrator", "ProfileResult", "run_profile", "check_output_rate",
@@ -116,8 +116,6 @@ class VariableSpeedIntegrator:
         self.tab = np.ascontiguousarray(table, dtype=np.float64)
         self.ps = np.zeros(vk.PS_LEN)
         self.ps[vk.PS_WREF] = np.nan
-        from .newmark import _limit
-        self.limit = _limit(cfg)
         n = s.n
         comp, node = s.free % 6, s.free // 6
         block = np.where(comp == TX, 1, np.where(comp == 0, 2, 0))
@@ -156,6 +154,9 @@ class VariableSpeedIntegrator:
                              math.sin(math.radians(cfg.unbalance.phase_deg))])
         th, w, _ = self.profile_at(self.t_origin)
         self.q_static = np.linalg.solve(s.K, s.F_gravity)
+        # the divergence bounds as the constant-speed integrator's (newmark._limit, dof_limits)
+        self.limit = _limit(cfg, float(np.max(np.abs(self.q_static[(s.free % 6) < TX]), initial=0.0)))
+        self.dof_limit = dof_limits(s.free, self.limit)[self.perm]
         q0, v0 = self.q_static.copy(), np.zeros(n)
         if initial == "steady":
             X = self._steady(w)
@@ -232,7 +233,7 @@ class VariableSpeedIntegrator:
                                    self.coef, self.q, self.v, self.a, self.S0, self.Gp, self.LU, self.Lc, self.Uc,
                                    self.dinv, self.Md, self.Cd, self.Gd, self.Dd, self.Fp, self.mr, lf.lrp, self.lci,
                                    lf.lval, self.ube, lf.ubp, lf.rubp, lf.crack_on, lf.ck, lf.mask, lf.work, lf.ql,
-                                   lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.y3, self.rhs, out, self.limit,
+                                   lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.y3, self.rhs, out, self.dof_limit,
                                    self.gyro_accel)
         self.n_steps += n_samples * self.spd
         if bad >= 0:
@@ -240,8 +241,8 @@ class VariableSpeedIntegrator:
             _, w, _ = self.profile_at(t_bad)
             raise SimulationDiverged(
                 f"integration diverged at t = {t_bad:.6f} s (sample {bad}, speed {w / (2 * math.pi):.4g} Hz): "
-                f"disc y = {out[bad, 0]!r} m, z = {out[bad, 1]!r} m, thx = {out[bad, 2]!r} rad; limit "
-                f"{self.limit:g} m; try a smaller step (integration.steps_per_degree = steps per output sample)")
+                f"{worst_dof(self.cfg, self.sys.free[self.perm], self.q, self.dof_limit)}; try a smaller step "
+                f"(integration.steps_per_degree = steps per output sample)")
         return out
 
 
