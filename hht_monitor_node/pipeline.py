@@ -325,7 +325,9 @@ class MonitorPipeline:
             d = np.diff(v)
             pos = d[d > -180.0]
             if pos.size:
-                self._step = float(np.median(pos)) if np.median(pos) > 0 else self._step
+                med = float(np.median(pos))
+                if med > 0:
+                    self._step = med
         # continue from the last known angle
         first_i = idx0 + int(np.argmax(ok))
         if self._last_angle is not None:

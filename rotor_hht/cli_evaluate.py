@@ -66,8 +66,8 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser("tune-detector", help="fit the detector's score models on the tuning seed",
                               description="Features of every window of the tuning seed's cases (no decision), "
-                                          "then one logistic score per fault and channel mode; writes the model "
-                                          "module with --write.")
+                                          "then one logistic score per fault and channel mode; writes the models "
+                                          "(JSON) with --write.")
     p.add_argument("--n-cases", type=int, default=TUNE_CASES, metavar="N", dest="cases",
                    help=f"cases (default {TUNE_CASES}, what the packaged models were fitted on)")
     deprecated_alias(p, "--cases", "--n-cases", "cases", type=int)
