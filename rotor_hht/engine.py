@@ -81,7 +81,7 @@ def _check(workers, scheduler, batch_size) -> None:
 #: ``MALLOC_TRIM_THRESHOLD_=65536``. Setting that threshold turns off glibc's dynamic mmap
 #: threshold, so every large array a point allocates (the runs' sample arrays) is a fresh mmap
 #: with its pages faulted in again; the sweep points then took about 15 % longer in a worker than
-#: in one process (``rotor-hht bench-sweep``: speed-up 1.57-1.71x with it, 1.89-1.95x without).
+#: in one process (``rotor-hht bench-sweep``: speed-up 1.57-1.71x with it, 1.85-1.91x without).
 #: The memory it would hand back is a few arrays per worker.
 PRE_SPAWN_ENVIRON = {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}
 
