@@ -9,6 +9,7 @@ the constant-speed path, which a constant profile must reproduce.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -253,8 +254,8 @@ def test_divergence_at_variable_speed_names_the_dof_in_its_own_unit():
         run_profile(cfg, "constant:14.64:0.5", 5270.4)
     msg = str(exc.value)
     assert "speed 14.64 Hz" in msg, msg
-    m = __import__("re").search(r"node \d+ (axial u|lateral v \(y\)|lateral w \(z\)|torsion thx|rotation th[yz]) = "
-                                r"\S+ (m|rad) \(limit (\S+) (m|rad)", msg)
+    m = re.search(r"node \d+ (axial u|lateral v \(y\)|lateral w \(z\)|torsion thx|rotation th[yz]) = "
+                  r"\S+ (m|rad) \(limit (\S+) (m|rad)", msg)
     assert m, msg
     assert m.group(2) == m.group(4)                       # value and bound in the same unit
     assert (m.group(2) == "rad") == (m.group(1) in ("torsion thx", "rotation thy", "rotation thz"))
