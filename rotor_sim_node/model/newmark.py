@@ -22,6 +22,7 @@ from . import _kernels as kr
 from ._dense_kernels import dense_full_run
 from .assembly import TX, RotorSystem, V, W, assemble
 from .config import RotorConfig
+from .divergence import ROTATION_LIMIT_RAD, displacement_limit, dof_limits, limit_text, worst_dof
 from .modal_blocks import coordinate_blocks, dof_blocks, state_modes
 from .rub import rub_params
 
@@ -140,40 +141,6 @@ class LocalForces:
         return self.fl.copy()
 
 
-#: rotation bound (rad) beyond which a run is declared diverged: far outside small-rotation beam theory
-ROTATION_LIMIT_RAD = 0.5
-
-
-def _limit(cfg: RotorConfig, static_m: float = 0.0) -> float:
-    """Displacement bound (m) beyond which the run is declared diverged: with rub the larger of
-    100 x clearance and 10 x the largest static displacement ``static_m``, else 0.1 x shaft length."""
-    return max(100.0 * cfg.rub.clearance_m, 10.0 * static_m) if cfg.rub.enabled else 0.1 * cfg.shaft.length_m
-
-
-def _limit_text(cfg: RotorConfig) -> str:
-    return ("max(100 x rub.clearance_m, 10 x static sag)" if cfg.rub.enabled else "0.1 x shaft.length_m")
-
-
-_COMP = {0: ("axial u", "m"), 1: ("lateral v (y)", "m"), 2: ("lateral w (z)", "m"), 3: ("torsion thx", "rad"),
-         4: ("rotation thy", "rad"), 5: ("rotation thz", "rad")}
-
-def dof_limits(free: np.ndarray, limit_m: float) -> np.ndarray:
-    """Per free DOF (assembly order) the bound of |q|: ``limit_m`` for displacements (m),
-    ROTATION_LIMIT_RAD for rotations (rad)."""
-    return np.where((free % 6) >= TX, ROTATION_LIMIT_RAD, limit_m)
-
-
-def worst_dof(cfg: RotorConfig, free: np.ndarray, q: np.ndarray, dof_limit: np.ndarray) -> str:
-    """The DOF furthest beyond its bound, its value and bound in its own unit (``free``: the
-    global DOF number of each entry of ``q``)."""
-    ratio = np.where(np.isfinite(q), np.abs(q) / dof_limit, np.inf)
-    i = int(np.argmax(ratio))
-    dof = int(free[i])
-    name, unit = _COMP[dof % 6]
-    lim = f"{dof_limit[i]:g} {unit}" if unit == "rad" else f"{dof_limit[i]:g} m = {_limit_text(cfg)}"
-    return f"node {dof // 6} {name} = {q[i]:.4g} {unit} (limit {lim})"
-
-
 def band_factors(S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """LU factors of a banded matrix (half-bandwidth <= kr.BAND, no pivoting) in the layout of
     ``kr.band_solve``: Lc[i, k] = L[i+1+k, i], Uc[i, k] = U[i-1-k, i], dinv = 1/diag(U)."""
@@ -215,7 +182,7 @@ class _Base:
         self.t = 0.0
         self.q_static = np.linalg.solve(self.sys.K, self.sys.F_gravity)
         trans = (self.sys.free % 6) < TX
-        self.limit = _limit(cfg, float(np.max(np.abs(self.q_static[trans]), initial=0.0)))
+        self.limit = displacement_limit(cfg, float(np.max(np.abs(self.q_static[trans]), initial=0.0)))
         X = _steady_unbalance(self.sys, self.lf, self.w) if initial == "steady" else np.zeros(self.sys.n, complex)
         self.q0 = self.q_static + X.real
         self.v0 = (1j * self.w * X).real
@@ -225,7 +192,7 @@ class _Base:
             t_bad = t_start + (bad + 1) * self.spd * self.dt
             if what is None:
                 y, z, tx = out[bad, 0], out[bad, 1], out[bad, 2]
-                what = (f"disc y = {y:.4g} m, z = {z:.4g} m (limit {self.limit:g} m = {_limit_text(self.cfg)}), "
+                what = (f"disc y = {y:.4g} m, z = {z:.4g} m (limit {self.limit:g} m = {limit_text(self.cfg)}), "
                         f"disc twist = {tx:.4g} rad (limit {ROTATION_LIMIT_RAD:g} rad)")
             raise SimulationDiverged(f"integration diverged at t = {t_bad:.6f} s (sample {bad}): {what}; "
                                      f"{self.likely_cause()}")

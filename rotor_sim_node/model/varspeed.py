@@ -34,7 +34,8 @@ from . import _kernels as kr
 from . import _varspeed_kernels as vk
 from .assembly import TX, assemble
 from .config import ConfigError, RotorConfig
-from .newmark import OUT_CHANNELS, LocalForces, SimulationDiverged, _limit, dof_limits, worst_dof
+from .divergence import displacement_limit, dof_limits, worst_dof
+from .newmark import OUT_CHANNELS, LocalForces, SimulationDiverged
 from .speed_profile import SpeedProfile, parse_profile, profile_eval_py
 
 __all__ = ["VariableSpeedIntegrator", "ProfileResult", "run_profile", "check_output_rate",
@@ -154,8 +155,8 @@ class VariableSpeedIntegrator:
                              math.sin(math.radians(cfg.unbalance.phase_deg))])
         th, w, _ = self.profile_at(self.t_origin)
         self.q_static = np.linalg.solve(s.K, s.F_gravity)
-        # the divergence bounds as the constant-speed integrator's (newmark._limit, dof_limits)
-        self.limit = _limit(cfg, float(np.max(np.abs(self.q_static[(s.free % 6) < TX]), initial=0.0)))
+        # the divergence bounds as the constant-speed integrator's (divergence)
+        self.limit = displacement_limit(cfg, float(np.max(np.abs(self.q_static[(s.free % 6) < TX]), initial=0.0)))
         self.dof_limit = dof_limits(s.free, self.limit)[self.perm]
         q0, v0 = self.q_static.copy(), np.zeros(n)
         if initial == "steady":
