@@ -22,7 +22,7 @@
       axial: drive
       torsional: drive
     damping:
-      ratio: 0.0035
+      ratio: 0.033
       torsional_ratio: 0.02
       f1_hz: 43.9
       f2_hz: 95.4
@@ -48,7 +48,7 @@
       clearance_m: 0.000107
       stator_stiffness_n_m: 350000000.0
       friction: 0.2
-      offset_y_m: 6.1e-07
+      offset_y_m: 7.52e-07
       offset_z_m: 0.0
       contact_damping_n_s_m: 0.0
     integration:

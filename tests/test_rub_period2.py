@@ -1,12 +1,13 @@
-"""The paper's rub is period-2 at the preset (lateral damping 0.35 %, stator 0.61 um above the bearing line):
+"""The paper's rub is period-2 at the preset (lateral damping 3.3 %, stator 0.752 um above the bearing line):
 checked on the preset with plain numpy, independent of the maps (docs/rub_regime.md).
 
 Poincare samples: the vertical disc displacement once per revolution, at shaft
 angle 0. Period-2 means that samples one revolution apart differ (by more than
 1 % of the lateral RMS, the RMS of y - mean) while samples two revolutions apart
 agree (within 0.1 %); the same holds for the whole waveform. The vertical FFT
-over an even number of revolutions then has a line at 1/2X, 10.68 % of 1X (docs/rub_regime.md,
-"Numerical evidence at the preset", the same at 50, 100 and 200 steps per degree, full and reduced).
+over an even number of revolutions then has a line at 1/2X, 5.341 % of 1X with the full order
+(docs/rub_regime.md, "Numerical evidence at the preset": the same at 50, 100 and 200 steps per degree;
+the reduced model's 5.309 % is 0.6 % lower, whatever the number of modes kept).
 Each is checked at the paper's step and with the step halved, and the reduced model (the
 streaming node's) against the full order at the paper's step; the slow tests also quarter
 the step and compare the reduced model at the finer steps.
@@ -18,8 +19,10 @@ from rotor_sim_node.model.config import preset
 from rotor_sim_node.model.simulate import run
 
 REVS = 8
-#: 1/2X / 1X of the vertical displacement at the preset, docs/rub_regime.md (README.md: 10.7 %)
-HALF_X_DOC = 0.1068
+#: 1/2X / 1X of the vertical displacement at the preset, full order, docs/rub_regime.md (README.md: 5.3 %)
+HALF_X_DOC = 0.05341
+#: the reduced model against the full order: 0.6 % apart at the preset (the documented 5.309 and 5.341 %)
+REDUCED_REL = 0.01
 #: relative tolerance on it: the figure is quoted to four digits (0.05 %) and the paper step's own error
 #: is below 0.1 % (test_half_x_is_the_documented_figure_at_the_paper_and_the_half_step): 0.5 % leaves
 #: room for the shorter record here (8 revolutions after the preset's 100 of warm-up, against 32 after
@@ -109,8 +112,8 @@ def test_period_2_and_half_x_hold_when_the_step_is_quartered(paper_step):
 def test_reduced_model_agrees_with_full_order(paper_step, steps_per_degree):
     red = _run(steps_per_degree, model="reduced")
     _poincare_checks(red)
-    assert _half_x(red) == pytest.approx(HALF_X_DOC, rel=HALF_X_REL)      # the same figure as the full order
-    assert abs(_half_x(red) - _half_x(paper_step)) < 1e-3 * _half_x(paper_step)
+    assert _half_x(red) == pytest.approx(HALF_X_DOC, rel=REDUCED_REL)     # the full order's figure within 1 %
+    assert abs(_half_x(red) - _half_x(paper_step)) < REDUCED_REL * _half_x(paper_step)
     a, b = paper_step.contact.reshape(-1, 360), red.contact.reshape(-1, 360)
     for ra, rb in zip(a, b):
         ia, ib = np.flatnonzero(ra), np.flatnonzero(rb)

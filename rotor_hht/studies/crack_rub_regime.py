@@ -1,7 +1,7 @@
 """Maps of the crack_rub case's steady regime over the parameters the paper leaves open.
 
     python -m rotor_hht.studies.crack_rub_regime --out DIR [--maps a,b] [--workers 1] [--figures DIR]
-        [--fragility preset|candidate] [--verify FIELD=VALUE,...]
+        [--fragility preset|light] [--verify FIELD=VALUE,...]
 
 The paper's crack+rub response is period-1 ("harmonics of 1X order exist in the
 response") and the rotor touches the stator over 60-290 deg of every revolution.
@@ -143,7 +143,7 @@ CRACK_RUB_TITLES = {
     "crack_rub_joint_speed_z2": "rub and crack_rub at -5 to -3 % speed, zeta = 2 % (reduced model)",
     "crack_rub_joint_speed_z035": "rub and crack_rub at -5 to -3 % speed, zeta = 0.35 % (reduced model)",
     "crack_rub_joint_long_arc": "rub and crack_rub where crack_rub has long contact arcs (reduced model)",
-    "candidate_window": "rub and crack_rub around zeta 3 %, 0.753 um, in 1 nm steps (reduced model)",
+    "preset_window": "rub and crack_rub around the preset (zeta 3.3 %, 0.752 um), in 1 nm and 0.1 % steps (reduced model)",
 }
 
 
@@ -291,16 +291,16 @@ def joint_figure(recs: list[dict], x: str, y: str, title: str, path) -> Path:
                    x, y, ys, title, path)
 
 
-#: The settings whose fragility --fragility reports: the preset (rub only) and the joint candidate.
-SETTINGS = {"preset": (("rub",), dict(rr.PRESET), "preset_window"),
-            "candidate": (("rub", "crack_rub"), {**FIXED, "damping.ratio": 0.03, "rub.offset_y_m": 0.753e-6},
-                          "candidate_window")}
+#: The settings whose fragility --fragility reports: the preset (both cases, in the window the joint
+#: maps found) and the lightly damped preset (rub only: the island).
+SETTINGS = {"preset": (("rub", "crack_rub"), dict(rr.PRESET), "preset_window"),
+            "light": (("rub",), dict(rr.LIGHT), "light_window")}
 #: Both settings' neighbourhoods, finely: how wide their windows are.
 FRAGILITY_MAPS = {
-    "preset_window": lambda: rr._grid("rub.offset_y_m", rr._um(0.59, 0.63, 0.0025), "damping.ratio",
+    "light_window": lambda: rr._grid("rub.offset_y_m", rr._um(0.59, 0.63, 0.0025), "damping.ratio",
                                       [0.003, 0.003125, 0.00325, 0.003375, 0.0035, 0.003625, 0.00375, 0.003875,
                                        0.004], fixed=FIXED),
-    "candidate_window": lambda: _joint("rub.offset_y_m", rr._um(0.745, 0.765, 0.001), "damping.ratio",
+    "preset_window": lambda: _joint("rub.offset_y_m", rr._um(0.745, 0.765, 0.001), "damping.ratio",
                                        [round(0.026 + 0.001 * k, 4) for k in range(11)]),
 }
 #: unbalance disturbances: the force x (1 + eps) for n revolutions, then back
@@ -348,13 +348,13 @@ def _fragility_batch(items: list) -> list:
     return out
 
 
-def torsion_decay(revolutions: int = 4) -> str:
-    """The torsional ring of the preset's rub case left alone: after the warm-up the stator is moved
-    away (no contact); the largest twist of each following revolution over that of the one before."""
+def torsion_decay(changes: dict | None = None, revolutions: int = 4) -> str:
+    """The torsional ring of the preset's rub case (with ``changes``) left alone: after the warm-up the
+    stator is moved away (no contact); the largest twist of each revolution over that of the one before."""
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.modal import natural_frequencies
     from rotor_sim_node.model.newmark import make_integrator
-    cfg = preset("paper", "rub")
+    cfg = preset("paper", "rub").replace(**(changes or {}))
     integ = make_integrator(cfg, "reduced", "steady")
     _advance(integ, 360 * rr.warmup_revolutions(cfg))
     integ.lf.rubp[0] = 1.0                       # clearance 1 m: the stator is never touched again
@@ -396,8 +396,7 @@ def fragility_report(out_dir, name: str = "preset", workers: int | None = 1, mod
         lines.append(f"  {case:9s} {model:7s} {what}: period {r['period']}, 1/2X {100 * r['half_x_ratio']:.2f} %, "
                      f"spans/rev {r['spans_per_rev']}, longest arc {r['longest_arc_deg']} deg")
     lines.append(rr.basin_scan(changes, workers=workers))
-    if name == "preset":
-        lines.append(torsion_decay())
+    lines.append(torsion_decay(changes))
     return "\n".join(lines)
 
 

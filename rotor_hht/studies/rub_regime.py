@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["BASE", "BUBBLE", "MAPS", "all_maps", "MAP_TITLES", "PRESET", "basin_scan", "evaluate_batch", "evaluate_point",
+__all__ = ["BASE", "BUBBLE", "LIGHT", "MAPS", "all_maps", "MAP_TITLES", "PRESET", "basin_scan", "evaluate_batch", "evaluate_point",
            "format_point", "interference_m", "load_map", "main", "map_points", "paper_cases_report", "qualifies",
            "run_map", "statistics_report", "summarise", "warmup_revolutions"]
 
@@ -211,14 +211,26 @@ MAPS = {
                                       fixed={"damping.torsional_ratio": 0.02}),
     # the preset under the model order, the step, the mode count and the start
     "preset_numerics": lambda: {"x": "variant", "y": None, "figure": False, "points": _preset_variants()},
+    # the same for the lightly damped preset (the island)
+    "light_numerics": lambda: {"x": "variant", "y": None, "figure": False, "points": _preset_variants(LIGHT)},
     # the same for the best point of the first period-doubling bubble (the alternative regime)
     "bubble_numerics": lambda: {"x": "variant", "y": None, "figure": False,
                                 "points": _preset_variants(BUBBLE, static=False, modes=False)},
 }
 
-#: The preset's choice (rotor_sim_node.model.config._paper); the numerics map runs exactly these.
-PRESET = {"damping.ratio": 0.0035, "damping.torsional_ratio": 0.02, "rub.offset_y_m": 0.61e-6}
-PRESET_OFFSET = PRESET["rub.offset_y_m"]
+def _choice(name: str) -> dict:
+    """The fields a preset (rotor_sim_node.model.config.PRESETS) chose from the maps."""
+    from rotor_sim_node.model.config import preset
+    c = preset(name, "rub")
+    return {"damping.ratio": c.damping.ratio, "damping.torsional_ratio": c.damping.torsional_ratio,
+            "rub.offset_y_m": c.rub.offset_y_m}
+
+
+#: The preset's choice (the ``paper`` preset); the numerics map runs exactly these.
+PRESET = _choice("paper")
+#: The lightly damped preset's (``paper_light_damping``: the island), which the 0.35 % maps are about.
+LIGHT = _choice("paper_light_damping")
+PRESET_OFFSET = LIGHT["rub.offset_y_m"]
 #: The best point of the first period-doubling bubble (offset_zeta_bubble).
 BUBBLE = {"damping.ratio": 0.025, "rub.offset_y_m": 0.76e-6}
 
@@ -264,6 +276,7 @@ MAP_TITLES = {
     "crack_rub_island": "the crack_rub case over the rub island: stator offset x zeta (reduced model)",
     "bubble_numerics": "the bubble point (zeta 2.5 %, 0.76 um): model order and step",
     "preset_numerics": "the preset: model order, step, modes kept, initial state",
+    "light_numerics": "the lightly damped preset: model order, step, modes kept, initial state",
     "offset_cs_z2": "stator offset x contact damping c_s, Rayleigh zeta = 2 % (reduced model)",
     "offset_cs_z1": "stator offset x contact damping c_s, Rayleigh zeta = 1 % (reduced model)",
 }

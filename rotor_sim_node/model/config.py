@@ -5,8 +5,8 @@ checked in ``__post_init__``; a bad value raises :class:`ConfigError` naming the
 field, the value and what is allowed. ``from_dict`` rejects unknown keys, so a
 typo in a YAML file is an error, never silently ignored.
 
-The ``paper`` preset holds the parameters of Patel & Darpe (2009) (``paper_periodic``: an alternative,
-docs/model.md); :func:`preset` returns one for the case ``healthy``, ``crack``, ``rub`` or ``crack_rub``.
+The ``paper`` preset holds the parameters of Patel & Darpe (2009) (``paper_light_damping``: the same
+rotor lightly damped, docs/model.md); :func:`preset` returns one for the case ``healthy``, ``crack``, ``rub`` or ``crack_rub``.
 """
 from __future__ import annotations
 
@@ -199,19 +199,20 @@ class Damping:
       model then takes its dense Newmark path (slower; the reduced model is unaffected).
 
     The paper gives no damping. Default: Rayleigh at the first bending (43.9 Hz) and the
-    first torsional (95.4 Hz) natural frequencies, lateral zeta = 0.35 %: a lightly
-    damped steel rotor on rigid bearings (no bearing damping; material and joint damping
-    only, typically 0.1-1 %). It is the damping at which the paper's rub case is period-2
-    with 1/2X above 5 % of 1X in a window of about 20 nm of stator offset (maps in
-    docs/rub_regime.md): at 1-3 % the rub case is period-1 or non-periodic at almost every
-    stator offset. Torsional zeta = 2 % (the drive and coupling damp the torsional mode),
+    first torsional (95.4 Hz) natural frequencies, lateral zeta = 3.3 %: the damping at which, with
+    the stator 0.752 um up, the paper's rub case is period-2 (1/2X 5.3 % of 1X) and its crack_rub
+    case period-1 with one long contact arc per revolution, both the only attractor there, so every
+    case repeats on any machine (maps in docs/rub_regime.md). It is more than the material damping
+    of a shaft on rigid bearings (0.1-1 %) and stands for the supports' and joints' damping as well;
+    the ``paper_light_damping`` preset keeps zeta = 0.35 % (rub period-2 with 1/2X 10.7 %, but
+    crack_rub not periodic). Torsional zeta = 2 % (the drive and coupling damp the torsional mode),
     so that the torsional ring after a rub contact decays before the next one as the paper
     describes: one revolution at 14.64 Hz leaves exp(-2 pi 0.02 95.35 / 14.64) = 0.44 of its
-    amplitude (0.87 at 0.35 %). Torsion does not act back on the lateral rub motion (friction
-    opposes w R + v_t, v_t lateral): ``torsional_ratio`` leaves the rub's period. 0 = undamped.
+    amplitude. Torsion does not act back on the lateral rub motion (friction opposes w R + v_t, v_t
+    lateral): ``torsional_ratio`` leaves the rub's period. 0 = undamped.
     """
 
-    ratio: float = _f(0.0035, "Damping ratio zeta of the lateral and axial motion: Rayleigh at f1_hz and "
+    ratio: float = _f(0.033, "Damping ratio zeta of the lateral and axial motion: Rayleigh at f1_hz and "
                       "f2_hz, or of every such mode (modal); 0 = undamped", lo=0.0, hi=1.0)
     torsional_ratio: float = _f(0.02, "Damping ratio of the torsional motion (as damping.ratio)", lo=0.0, hi=1.0)
     f1_hz: float = _f(43.9, "First frequency where the Rayleigh damping ratio holds", "Hz", lo=0.0, lo_open=True)
@@ -419,31 +420,30 @@ CASES = ("healthy", "crack", "rub", "crack_rub")
 def _paper(case: str) -> RotorConfig:
     if case not in CASES:
         _fail("case", case, "one of " + ", ".join(CASES))
-    # Stator centre 0.61 um above the bearing centre line: with the disc weight only, sag plus
+    # Stator centre 0.752 um above the bearing centre line: with the disc weight only, sag plus
     # unbalance orbit reach 106.84 um, 0.16 um short of the stated clearance of 107 um, so a
-    # centred stator is never touched. With 0.61 um (far inside any alignment tolerance) and the
-    # default damping (zeta = 0.35 %) the rub case is period-2 (1/2X 10.7 % of 1X), touching the
-    # stator in three short bounces per revolution near bottom dead centre, and crack_rub rubs
-    # longer; docs/model.md ("Why the stator is offset ...") and docs/rub_regime.md give the maps behind the choice.
+    # centred stator is never touched. With 0.752 um (far inside any alignment tolerance) and the
+    # default zeta = 3.3 % the rub case is period-2 (1/2X 5.3 % of 1X, four bounces a revolution) and
+    # crack_rub period-1 (an arc of 127-279 deg after three bounces): docs/model.md, docs/rub_regime.md.
     return RotorConfig(
         gravity=Gravity(model="disc"),
         crack=Crack(enabled=case in ("crack", "crack_rub")),
-        rub=Rub(enabled=case in ("rub", "crack_rub"), offset_y_m=0.61e-6),
+        rub=Rub(enabled=case in ("rub", "crack_rub"), offset_y_m=7.52e-7),
     )
 
 
-def _paper_periodic(case: str) -> RotorConfig:
-    # rub period-2 and crack_rub period-1 with a long contact arc, both unique attractors; the costs
-    # (zeta ten times a rigid-bearing shaft's, 1/2X halved, a 1-4 nm window): docs/model.md
-    return _paper(case).replace(**{"damping.ratio": 0.03, "rub.offset_y_m": 7.53e-7})
+def _paper_light_damping(case: str) -> RotorConfig:
+    # zeta 0.35 %, stator 0.61 um up: rub period-2, 1/2X 10.7 %, in ~20 nm of offset; crack_rub not periodic
+    return _paper(case).replace(**{"damping.ratio": 0.0035, "rub.offset_y_m": 6.1e-7})
 
 
-PRESETS = {"paper": _paper, "paper_periodic": _paper_periodic}
+PRESETS = {"paper": _paper, "paper_light_damping": _paper_light_damping}
 
 
 def preset(name: str = "paper", case: str = "healthy") -> RotorConfig:
-    """A named preset for one case (``paper``: Patel & Darpe 2009; ``paper_periodic``: the same rotor at
-    lateral zeta 3 % and the stator 0.753 um up, where every case is periodic: docs/rub_regime.md)."""
+    """A named preset for one case (``paper``: Patel & Darpe 2009 at lateral zeta 3.3 %, where every case
+    is periodic; ``paper_light_damping``: the same rotor at zeta 0.35 %, stator 0.61 um up:
+    docs/rub_regime.md)."""
     if name not in PRESETS:
         _fail("preset", name, "one of " + ", ".join(PRESETS))
     return PRESETS[name](case)

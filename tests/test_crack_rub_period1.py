@@ -1,7 +1,7 @@
-"""The ``paper_periodic`` preset (lateral zeta 3 %, stator 0.753 um up: docs/rub_regime.md): the paper's rub
-case period-2 with a 1/2X line, its crack_rub period-1 with a long contact arc in every revolution, as
-the paper describes both, and each decided right by the monitor in every window (periodic: the same on
-any machine)."""
+"""The paper's crack_rub at the preset (lateral zeta 3.3 %, stator 0.752 um up: docs/rub_regime.md) is
+period-1 with a long contact arc in every revolution, as the paper describes it (its rub case, period-2,
+is tests/test_rub_period2.py); the monitor decides both rub cases right in every window (periodic: the
+same on any machine). The lightly damped preset is the same rotor with two fields changed."""
 from __future__ import annotations
 
 import pytest
@@ -16,36 +16,23 @@ _MONITOR = ("time_s", "shaft_angle_deg", "lateral_y_m", "lateral_z_m", "torsiona
 
 
 def _run(case: str, steps: int = 50):
-    cfg = preset("paper_periodic", case).replace(**{"integration.steps_per_degree": steps})
+    cfg = preset("paper", case).replace(**{"integration.steps_per_degree": steps})
     r = run(cfg, 16, model="reduced")
     a = r.arrays()
     return a, r.sample_rate_hz, waveform_period(rim_motion(a["lateral_y_m"], a["lateral_z_m"], a["torsional_rad"],
                                                            cfg.disc.radius_m), common_scale=True)
 
 
-def test_the_preset_is_the_paper_rotor_with_two_fields_changed():
-    a, b = preset("paper", "crack_rub"), preset("paper_periodic", "crack_rub")
-    assert (b.damping.ratio, b.rub.offset_y_m, b.damping.torsional_ratio) == (0.03, 7.53e-7, a.damping.torsional_ratio)
+def test_the_light_damping_preset_is_the_paper_rotor_with_two_fields_changed():
+    a, b = preset("paper", "crack_rub"), preset("paper_light_damping", "crack_rub")
+    assert (a.damping.ratio, a.rub.offset_y_m) == (0.033, 7.52e-7)
+    assert (b.damping.ratio, b.rub.offset_y_m, b.damping.torsional_ratio) == (0.0035, 6.1e-7, a.damping.torsional_ratio)
     assert b.replace(**{"damping.ratio": a.damping.ratio, "rub.offset_y_m": a.rub.offset_y_m}) == a
 
 
-@pytest.fixture(scope="module")
-def rub():
-    return _run("rub"), _run("rub", 100)
-
-
-def test_rub_is_period_2_with_a_half_x_line_at_both_steps(rub):
-    for a, fs, p in rub:
-        assert p == 2
-        assert half_x_ratio(a["lateral_y_m"]) == pytest.approx(0.053, rel=0.05)
-        assert all(s for s in contact_spans(a["contact"]))                    # contact in every revolution
-        assert 0.005 < a["contact"].mean() < 0.5
-    (a, _, _), (b, _, _) = rub
-    assert half_x_ratio(a["lateral_y_m"]) == pytest.approx(half_x_ratio(b["lateral_y_m"]), rel=2e-3)
-
-
-def test_crack_rub_is_period_1_with_a_long_arc_in_every_revolution():
-    a, fs, p = _run("crack_rub")
+@pytest.mark.parametrize("steps", [50, 100])
+def test_crack_rub_is_period_1_with_a_long_arc_in_every_revolution(steps):
+    a, fs, p = _run("crack_rub", steps)
     assert p == 1 and half_x_ratio(a["lateral_y_m"]) < 1e-3
     for spans in contact_spans(a["contact"]):
         first, last = spans[-1]
