@@ -42,6 +42,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
+from msgs_util.errors import fail
+
 from .features import FeatureConfig, invalid_features
 
 __all__ = ["CLASSES", "LEVELS", "LEVEL_CODES", "FAULTS", "MODES", "MODE_NOTES", "SILENT_TORSION_NOTE", "ScoreModel",
@@ -66,15 +68,11 @@ MODE_NOTES = {"full": "", "lateral": "torsional channel absent: lateral rules on
               "one_probe": "one lateral probe and torsional channel absent: single-probe lateral rules only"}
 
 
-def _fail(name: str, value, allowed: str):
-    raise ValueError(f"{name} = {value!r} is invalid: allowed {allowed}")
-
-
 def _finite(name: str, v, lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        _fail(name, v, "a finite number")
+        fail(name, v, "a finite number")
     if v < lo or v > hi or (lo_open and v == lo):
-        _fail(name, v, f"a number in {'(' if lo_open else '['}{lo}, {hi}]")
+        fail(name, v, f"a number in {'(' if lo_open else '['}{lo}, {hi}]")
     return float(v)
 
 
@@ -110,7 +108,7 @@ class ScoreModel:
     def __post_init__(self):
         n = len(self.features)
         if n == 0 or not all(isinstance(f, str) and f for f in self.features):
-            _fail("ScoreModel.features", self.features, "a non-empty tuple of feature names")
+            fail("ScoreModel.features", self.features, "a non-empty tuple of feature names")
         for name in ("center", "scale", "weights", "z_min", "z_max"):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, tuple([(-math.inf if name == "z_min" else math.inf)] * n)
@@ -118,14 +116,14 @@ class ScoreModel:
                 continue
             v = tuple(getattr(self, name))
             if len(v) != n:
-                _fail(f"ScoreModel.{name}", v, f"{n} numbers, one per feature")
+                fail(f"ScoreModel.{name}", v, f"{n} numbers, one per feature")
             for x in v:
                 if not (name.startswith("z_") and x in (-math.inf, math.inf)):
                     _finite(f"ScoreModel.{name}", x)
             object.__setattr__(self, name, tuple(float(x) for x in v))
         object.__setattr__(self, "features", tuple(self.features))
         if any(s <= 0 for s in self.scale):
-            _fail("ScoreModel.scale", self.scale, "numbers > 0")
+            fail("ScoreModel.scale", self.scale, "numbers > 0")
         _finite("ScoreModel.bias", self.bias)
         _finite("ScoreModel.floor", self.floor, 0.0, 1.0, lo_open=True)
 
@@ -152,13 +150,13 @@ class ScoreModel:
 def models_from_dict(data: dict) -> dict:
     """``{mode: {fault: ScoreModel}}`` from its JSON form (``{mode: {fault: {features: [...], ...}}}``)."""
     if not isinstance(data, dict) or not data:
-        _fail("models", data, "a mapping mode -> {crack: model, rub: model}")
+        fail("models", data, "a mapping mode -> {crack: model, rub: model}")
     out = {}
     for mode, per in data.items():
         if mode not in MODES:
-            _fail("models", mode, "modes " + ", ".join(MODES))
+            fail("models", mode, "modes " + ", ".join(MODES))
         if not isinstance(per, dict) or set(per) != set(FAULTS):
-            _fail(f"models[{mode!r}]", per, "a mapping with exactly the faults crack and rub")
+            fail(f"models[{mode!r}]", per, "a mapping with exactly the faults crack and rub")
         out[mode] = {f: m if isinstance(m, ScoreModel) else ScoreModel(**{k: (tuple(v) if isinstance(v, list) else v)
                                                                         for k, v in m.items()})
                      for f, m in per.items()}
@@ -197,12 +195,12 @@ class DetectorConfig:
         _finite("DetectorConfig.enter", self.enter, 0.0, 1.0)
         _finite("DetectorConfig.leave", self.leave, 0.0, 1.0)
         if isinstance(self.confirm, bool) or not isinstance(self.confirm, int) or not 1 <= self.confirm <= 100:
-            _fail("DetectorConfig.confirm", self.confirm, "an integer in [1, 100] (consecutive windows)")
+            fail("DetectorConfig.confirm", self.confirm, "an integer in [1, 100] (consecutive windows)")
         if not self.leave <= self.decide <= self.enter:
-            _fail("DetectorConfig.enter/decide/leave", (self.enter, self.decide, self.leave),
+            fail("DetectorConfig.enter/decide/leave", (self.enter, self.decide, self.leave),
                   "leave <= decide <= enter")
         if not isinstance(self.features, FeatureConfig):
-            _fail("DetectorConfig.features", self.features, "a FeatureConfig")
+            fail("DetectorConfig.features", self.features, "a FeatureConfig")
         object.__setattr__(self, "models", models_from_dict(self.models))
 
     def as_dict(self) -> dict:
@@ -250,7 +248,7 @@ def decision_of(crack: bool, rub: bool) -> str:
 def level_of(decision: str) -> str:
     """OK (healthy), WARN (one fault), ERROR (both)."""
     if decision not in LEVELS:
-        _fail("decision", decision, "one of " + ", ".join(CLASSES))
+        fail("decision", decision, "one of " + ", ".join(CLASSES))
     return LEVELS[decision]
 
 
@@ -277,7 +275,7 @@ def mode_of(features: dict, min_torsional_share: float = 0.1) -> tuple[str, str]
 
 def _scores(features: dict, cfg: DetectorConfig) -> tuple[dict, dict, str, str]:
     if not isinstance(features, dict):
-        _fail("features", type(features).__name__, "a dict of features (features.window_features)")
+        fail("features", type(features).__name__, "a dict of features (features.window_features)")
     mode, note = mode_of(features, cfg.min_torsional_share)
     if mode not in cfg.models:
         raise InvalidWindow(f"no score model for mode {mode!r} ({note or 'all channels'}): the models cover "
@@ -304,7 +302,7 @@ def classify_window(features: dict, config: DetectorConfig | None = None) -> Dec
     (with the reason) for a window that gets no decision."""
     cfg = config or DetectorConfig()
     if not isinstance(cfg, DetectorConfig):
-        _fail("config", cfg, "a DetectorConfig")
+        fail("config", cfg, "a DetectorConfig")
     scores, ev, mode, note = _scores(features, cfg)
     d = decision_of(scores["crack"] >= cfg.decide, scores["rub"] >= cfg.decide)
     return Decision(decision=d, level=LEVELS[d], scores=scores, evidence=ev, window_decision=d, mode=mode, note=note)
@@ -321,7 +319,7 @@ class Detector:
     def __init__(self, config: DetectorConfig | None = None):
         cfg = config or DetectorConfig()
         if not isinstance(cfg, DetectorConfig):
-            _fail("config", cfg, "a DetectorConfig")
+            fail("config", cfg, "a DetectorConfig")
         self.config = cfg
         self.active: dict = {f: None for f in FAULTS}
         self.streak: dict = {f: 0 for f in FAULTS}      # consecutive windows pointing the other way

@@ -65,6 +65,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from msgs_util.errors import fail
+
 from .hht import hht
 from .hht._checks import check_rate, check_signal
 from .orders import OrderBasis, order_amplitudes, order_spectrum, shaft_angle_rad, whirl_components
@@ -73,10 +75,6 @@ from .torsional_estimate import MIN_ORDER, estimate_torsional_frequency
 __all__ = ["FeatureConfig", "window_features", "compute_features", "invalid_features", "drop_torsional",
            "order_amplitudes", "whirl_components", "FEATURE_KEYS", "LATERAL_KEYS", "ORBIT_KEYS", "TORSIONAL_KEYS",
            "HIGH_ORDER"]
-
-
-def _fail(name: str, value, allowed: str):
-    raise ValueError(f"{name} = {value!r} is invalid: allowed {allowed}")
 
 
 #: lowest order of the lateral "high orders" (contact impulses; a crack's 2X and 3X lie below)
@@ -112,7 +110,7 @@ class FeatureConfig:
         def pos(name, lo=0.0, hi=math.inf):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo < v <= hi:
-                _fail(f"FeatureConfig.{name}", v, f"a finite number in ({lo}, {hi}]")
+                fail(f"FeatureConfig.{name}", v, f"a finite number in ({lo}, {hi}]")
         pos("tn_band", 0.0, 0.5)
         pos("max_order", 4.0, 1000.0)
         pos("mod_max_order", 0.5, 50.0)
@@ -125,7 +123,7 @@ class FeatureConfig:
         pos("if_bin_deg", 0.0, 180.0)
         pos("torsional_floor_rad", 0.0, 1.0)
         if self.burst_max_order <= self.burst_min_order:
-            _fail("FeatureConfig.burst_max_order", self.burst_max_order,
+            fail("FeatureConfig.burst_max_order", self.burst_max_order,
                   f"a number > burst_min_order = {self.burst_min_order}")
 
     def as_dict(self) -> dict:
@@ -375,7 +373,7 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     """
     cfg = config or FeatureConfig()
     if not isinstance(cfg, FeatureConfig):
-        _fail("config", cfg, "a FeatureConfig")
+        fail("config", cfg, "a FeatureConfig")
     fs = check_rate(fs, "fs")
     f_rot = check_rate(f_rot, "f_rot")
     y = check_signal(lateral_y, "lateral_y", 16)
@@ -383,25 +381,25 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     t = None if torsional is None else check_signal(torsional, "torsional", 16)
     sizes = [a.size for a in (y, z, t) if a is not None]
     if len(set(sizes)) != 1:
-        _fail("lateral_y, lateral_z, torsional", tuple(None if a is None else a.size for a in (y, z, t)),
+        fail("lateral_y, lateral_z, torsional", tuple(None if a is None else a.size for a in (y, z, t)),
               "arrays of the same length")
     if torsional_hz is not None:
         torsional_hz = check_rate(torsional_hz, "torsional_hz")
     if f_rot >= fs / 8:
-        _fail("f_rot", f_rot, f"a shaft speed below fs / 8 = {fs / 8:g} Hz (at least 8 samples per revolution)")
+        fail("f_rot", f_rot, f"a shaft speed below fs / 8 = {fs / 8:g} Hz (at least 8 samples per revolution)")
     n = y.size
     if shaft_angle_deg is not None:
         a = np.asarray(shaft_angle_deg, dtype=np.float64)
         if a.shape != (n,) or not np.all(np.isfinite(a)):
-            _fail("shaft_angle_deg", f"array of shape {a.shape}", f"a finite 1-D array of {n} samples")
+            fail("shaft_angle_deg", f"array of shape {a.shape}", f"a finite 1-D array of {n} samples")
     theta = shaft_angle_rad(shaft_angle_deg, n, fs, f_rot)
     n_rev = int(round(float(theta[-1] - theta[0]) / (2 * np.pi) + f_rot / fs))
     if n_rev < 3:
-        _fail("window", f"{n_rev} revolution(s)", "at least 3 whole revolutions (the order features need "
+        fail("window", f"{n_rev} revolution(s)", "at least 3 whole revolutions (the order features need "
                                                    "bins between the half orders for the noise floor)")
     for name, a in (("lateral_y", y), ("lateral_z", z)):
         if a is not None and _is_flat(a):
-            _fail(name, "a flat signal", "a lateral probe that measures the rotor (its variance is at the "
+            fail(name, "a flat signal", "a lateral probe that measures the rotor (its variance is at the "
                                          "rounding level of its offset)")
     t_status = "absent" if t is None else (
         "flat" if _is_flat(t) or float(np.std(t)) < cfg.torsional_floor_rad else "ok")

@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from msgs_util.errors import fail
+
 __all__ = ["CHANNEL_NAMES", "OrderTrack", "track_orders", "wrap_phase_deg", "unwrap_angle_deg", "order_spectra", "hz_spectra",
            "window_orders",
            "DEFAULT_ORDERS", "order_label"]
@@ -50,18 +52,14 @@ def order_label(k: float) -> str:
     return f"{k:g}X"
 
 
-def _fail(name, value, allowed):
-    raise ValueError(f"{name} = {value!r} is invalid: allowed {allowed}")
-
-
 def unwrap_angle_deg(angle_deg) -> np.ndarray:
     """An increasing keyphasor angle: a drop of more than 180 deg is a new revolution (+360)."""
     a = np.asarray(angle_deg, dtype=np.float64)
     if a.ndim != 1 or a.size < 2:
-        _fail("shaft_angle_deg", f"array of shape {a.shape}", "a 1-D array of at least 2 angles")
+        fail("shaft_angle_deg", f"array of shape {a.shape}", "a 1-D array of at least 2 angles")
     if not np.all(np.isfinite(a)):
         k = int(np.flatnonzero(~np.isfinite(a))[0])
-        _fail(f"shaft_angle_deg[{k}]", float(a[k]), "a finite angle in degrees")
+        fail(f"shaft_angle_deg[{k}]", float(a[k]), "a finite angle in degrees")
     d = np.diff(a)
     return a + np.concatenate(([0.0], np.cumsum(np.where(d < -180.0, 360.0, 0.0))))
 
@@ -90,14 +88,14 @@ class OrderTrack:
         for i, k in enumerate(self.orders):
             if abs(k - order) < 1e-9:
                 return i
-        _fail("order", order, "one of " + ", ".join(order_label(k) for k in self.orders))
+        fail("order", order, "one of " + ", ".join(order_label(k) for k in self.orders))
 
     def peaks(self, channel: str, speed_range: tuple | None = None) -> dict:
         """Per order: the largest amplitude (parabola through the three blocks around it, in speed),
         its speed (Hz), time (s), phase (deg, interpolated at that speed) and ``at_edge`` (the largest
         value is the first or last block: the run ends on a flank, no resonance peak inside it)."""
         if channel not in self.amplitude:
-            _fail("channel", channel, "one of " + ", ".join(self.amplitude))
+            fail("channel", channel, "one of " + ", ".join(self.amplitude))
         sp = self.speed_hz
         sel = np.ones(sp.size, bool) if speed_range is None else (sp >= speed_range[0]) & (sp <= speed_range[1])
         out = {}
@@ -173,19 +171,19 @@ def _check(time_s, angle_deg, channels):
     theta = unwrap_angle_deg(angle_deg)
     t = np.asarray(time_s, dtype=np.float64)
     if t.shape != theta.shape or not np.all(np.isfinite(t)):
-        _fail("time_s", f"array of shape {t.shape}", f"finite times, one per angle ({theta.size})")
+        fail("time_s", f"array of shape {t.shape}", f"finite times, one per angle ({theta.size})")
     if not np.all(np.diff(theta) > 0):
         k = int(np.flatnonzero(np.diff(theta) <= 0)[0]) + 1
-        _fail(f"shaft_angle_deg[{k}]", float(np.asarray(angle_deg)[k]), "an angle increasing with time (the shaft "
+        fail(f"shaft_angle_deg[{k}]", float(np.asarray(angle_deg)[k]), "an angle increasing with time (the shaft "
                                                                        "turns one way)")
     chans = {}
     for c, x in channels.items():
         a = np.asarray(x, dtype=np.float64)
         if a.shape != theta.shape:
-            _fail(c, f"array of shape {a.shape}", f"one value per angle ({theta.size})")
+            fail(c, f"array of shape {a.shape}", f"one value per angle ({theta.size})")
         if not np.all(np.isfinite(a)):
             k = int(np.flatnonzero(~np.isfinite(a))[0])
-            _fail(f"{c}[{k}]", float(a[k]), "a finite value")
+            fail(f"{c}[{k}]", float(a[k]), "a finite value")
         chans[c] = a
     return theta, t, chans
 
@@ -195,15 +193,15 @@ def track_orders(time_s, angle_deg, channels: dict, *, orders=DEFAULT_ORDERS, re
     """Order amplitude and phase of every channel per block of ``revs`` revolutions (see the module notes)."""
     for name, v, lo in (("revs", revs, 1), ("hop", hop, 1), ("points_per_rev", points_per_rev, 8)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
-            _fail(name, v, f"an integer >= {lo}")
+            fail(name, v, f"an integer >= {lo}")
     orders = tuple(float(k) for k in orders)
     for k in orders:
         if not (k > 0 and abs(k * revs - round(k * revs)) < 1e-9 and 2 * k < points_per_rev):
-            _fail("orders", k, f"orders > 0, multiples of 1/revs = 1/{revs}, below points_per_rev / 2")
+            fail("orders", k, f"orders > 0, multiples of 1/revs = 1/{revs}, below points_per_rev / 2")
     theta, t, chans = _check(time_s, angle_deg, channels)
     starts = _blocks(theta, revs, hop, points_per_rev)
     if starts.size == 0:
-        _fail("shaft_angle_deg", f"{theta[0]:.1f}..{theta[-1]:.1f} deg",
+        fail("shaft_angle_deg", f"{theta[0]:.1f}..{theta[-1]:.1f} deg",
               f"a recording of at least {revs} whole revolutions")
     grid, tt, xs = _resample(theta, t, chans, starts, revs, points_per_rev)
     n_b = grid.shape[1]
@@ -231,7 +229,7 @@ def order_spectra(time_s, angle_deg, x, *, revs: int = 2, hop: int = 1, points_p
     theta, t, chans = _check(time_s, angle_deg, {"x": x})
     starts = _blocks(theta, revs, hop, points_per_rev)
     if starts.size == 0:
-        _fail("shaft_angle_deg", f"{theta[0]:.1f}..{theta[-1]:.1f} deg", f"at least {revs} whole revolutions")
+        fail("shaft_angle_deg", f"{theta[0]:.1f}..{theta[-1]:.1f} deg", f"at least {revs} whole revolutions")
     grid, tt, xs = _resample(theta, t, chans, starts, revs, points_per_rev)
     n_b = grid.shape[1]
     seg = xs["x"] - xs["x"].mean(axis=1, keepdims=True)
@@ -246,10 +244,10 @@ def hz_spectra(time_s, x, fs: float, *, block_s: float, hop_s: float | None = No
     Hann-windowed blocks of ``block_s`` (amplitude-corrected: a tone of amplitude A reads A)."""
     x = np.asarray(x, dtype=np.float64)
     if not (math.isfinite(fs) and fs > 0):
-        _fail("fs", fs, "a finite sample rate > 0 Hz")
+        fail("fs", fs, "a finite sample rate > 0 Hz")
     n = int(round(block_s * fs))
     if n < 8 or n > x.size:
-        _fail("block_s", block_s, f"a block of 8 .. {x.size} samples at fs = {fs:g} Hz")
+        fail("block_s", block_s, f"a block of 8 .. {x.size} samples at fs = {fs:g} Hz")
     hop = n // 2 if hop_s is None else max(1, int(round(hop_s * fs)))
     starts = np.arange(0, x.size - n + 1, hop)
     w = np.hanning(n)

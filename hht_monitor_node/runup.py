@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from msgs_util.errors import fail
+
 from .order_tracking import (
     CHANNEL_NAMES,
     DEFAULT_ORDERS,
@@ -44,10 +46,6 @@ __all__ = ["load_runup", "analyze_runup", "format_runup"]
 
 _WIRE = {"shaft_angle": "shaft_angle_deg", "lateral_y": "lateral_y_m", "lateral_z": "lateral_z_m",
          "torsional": "torsional_rad", "speed_hz": "speed_hz"}
-
-
-def _fail(name, value, allowed):
-    raise ValueError(f"{name} = {value!r} is invalid: allowed {allowed}")
 
 
 def _clearance_from_yaml(text: str, enabled_only: bool = True):
@@ -70,13 +68,13 @@ def load_runup(path) -> dict:
     ``segments`` (contiguous stretches, [start, end)), ``fs_values``, ``source``, ``clearance``."""
     p = Path(path)
     if not p.is_file():
-        _fail("file", str(p), "an existing .npz or .mcap file")
+        fail("file", str(p), "an existing .npz or .mcap file")
     suf = p.suffix.lower()
     if suf == ".npz":
         with open(p, "rb") as fh:
             magic = fh.read(4)
         if magic != b"PK\x03\x04":
-            _fail("file", str(p), f"a .npz archive as 'rotor-hht simulate' writes (this file starts with {magic!r}, "
+            fail("file", str(p), f"a .npz archive as 'rotor-hht simulate' writes (this file starts with {magic!r}, "
                                   "not a zip archive's b'PK\\x03\\x04')")
         arr = {}
         try:
@@ -86,24 +84,24 @@ def load_runup(path) -> dict:
                         arr[k] = np.asarray(d[k])
                     except ValueError as exc:
                         if "allow_pickle" in str(exc) or "Object arrays" in str(exc):
-                            _fail("file", str(p), f"numeric arrays as 'rotor-hht simulate' writes them (its array "
+                            fail("file", str(p), f"numeric arrays as 'rotor-hht simulate' writes them (its array "
                                                   f"{k!r} holds Python objects, which are not read)")
                         raise
         except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
             if str(exc).startswith("file = "):
                 raise
-            _fail("file", str(p), f"a readable .npz archive as 'rotor-hht simulate' writes ({type(exc).__name__}: "
+            fail("file", str(p), f"a readable .npz archive as 'rotor-hht simulate' writes ({type(exc).__name__}: "
                                   f"{exc})")
         for k in ("shaft_angle_deg", "lateral_y_m", "lateral_z_m"):
             if k not in arr:
-                _fail("file", str(p), f"a recording with {k} (has {', '.join(sorted(arr))})")
+                fail("file", str(p), f"a recording with {k} (has {', '.join(sorted(arr))})")
         n = arr["shaft_angle_deg"].size
         if "time_s" in arr and np.ndim(arr["time_s"]) == 1:
             t = np.asarray(arr["time_s"], dtype=float)
         elif "sample_rate_hz" in arr:
             t = np.arange(n) / float(arr["sample_rate_hz"])
         else:
-            _fail("file", str(p), "a recording with time_s or sample_rate_hz")
+            fail("file", str(p), "a recording with time_s or sample_rate_hz")
         fs = float(arr["sample_rate_hz"]) if "sample_rate_hz" in arr and np.ndim(arr["sample_rate_hz"]) == 0 \
             else float(1.0 / np.median(np.diff(t)))
         rec = {"time_s": t, "segments": [(0, n)], "fs_values": [fs], "source": p.name, "clearance": None}
@@ -120,7 +118,7 @@ def load_runup(path) -> dict:
         d = st["data"]
         for w in ("shaft_angle", "lateral_y", "lateral_z"):
             if w not in d:
-                _fail("file", str(p), f"a /rotor/vibration stream with channel {w!r}")
+                fail("file", str(p), f"a /rotor/vibration stream with channel {w!r}")
         idx = np.asarray(d["sample_index"])
         cuts = np.flatnonzero(np.diff(idx) != 1) + 1
         bounds = np.concatenate(([0], cuts, [idx.size])).astype(int)
@@ -131,7 +129,7 @@ def load_runup(path) -> dict:
             if w in d:
                 rec[k] = np.asarray(d[w], dtype=float)
         return rec
-    _fail("file", str(p), "a .npz or .mcap recording")
+    fail("file", str(p), "a .npz or .mcap recording")
 
 
 def _merge(tracks: list[OrderTrack]) -> OrderTrack:
@@ -157,7 +155,7 @@ def _segments(rec: dict, revs: int, points_per_rev: int):
         if th[-1] - th[0] >= 360.0 * (revs + 1):
             out.append((a, b))
     if not out:
-        _fail("recording", rec.get("source"), f"a contiguous stretch of at least {revs + 1} revolutions")
+        fail("recording", rec.get("source"), f"a contiguous stretch of at least {revs + 1} revolutions")
     return out
 
 
@@ -180,7 +178,7 @@ def check_speed_change(rec: dict, segs, min_change: float = MIN_SPEED_CHANGE) ->
                              for a, b in segs])
     lo, hi = float(np.min(speeds)), float(np.max(speeds))
     if hi - lo < min_change * hi:
-        _fail("file", rec.get("source"),
+        fail("file", rec.get("source"),
               f"a run-up or coast-down, the speed changing by at least {100 * min_change:g} % of its highest value "
               f"(this recording: {lo:.4g} .. {hi:.4g} Hz, a change of {100 * (hi - lo) / hi:.2f} %; for a "
               "constant-speed recording use 'rotor-hht analyze')")

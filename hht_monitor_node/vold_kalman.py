@@ -42,6 +42,8 @@ import numpy as np
 from scipy.linalg import solveh_banded
 from scipy.signal import decimate
 
+from msgs_util.errors import fail
+
 from .order_tracking import OrderTrack, unwrap_angle_deg
 
 __all__ = ["VKTrack", "vk_weight", "vk_gain", "vold_kalman", "track_orders_vk", "non_synchronous",
@@ -51,10 +53,6 @@ __all__ = ["VKTrack", "vk_weight", "vk_gain", "vold_kalman", "track_orders_vk", 
 DEFAULT_BANDWIDTH_FACTOR = 1.0
 #: the narrowest band (Hz), where the speed hardly changes
 DEFAULT_MIN_BANDWIDTH_HZ = 0.25
-
-
-def _fail(name, value, allowed):
-    raise ValueError(f"{name} = {value!r} is invalid: allowed {allowed}")
 
 
 def vk_weight(bandwidth_hz, fs: float, p: int = 2):
@@ -90,7 +88,7 @@ def vold_kalman(phases, channels: dict, weights, p: int = 2, offset_weight=None,
     n = ph[0].size
     K = len(ph)
     if n < 4 * (p + 1):
-        _fail("samples", n, f"at least {4 * (p + 1)}")
+        fail("samples", n, f"at least {4 * (p + 1)}")
     off = offset_weight is not None
     m = 2 * K + (1 if off else 0)              # unknowns per sample: (u_k, v_k), A_k = u_k + i v_k (, offset)
     nu = n * m
@@ -99,7 +97,7 @@ def vold_kalman(phases, channels: dict, weights, p: int = 2, offset_weight=None,
     if w.ndim == 1:
         w = np.repeat(w[:, None], rows, axis=1)
     if w.shape != (K, rows) or not np.all(np.isfinite(w)) or np.any(w <= 0):
-        _fail("weights", f"array of shape {w.shape}", f"finite weights > 0 of shape ({K}, {rows})")
+        fail("weights", f"array of shape {w.shape}", f"finite weights > 0 of shape ({K}, {rows})")
     fam = [(w[i], (2 * i, 2 * i + 1)) for i in range(K)]
     if off:
         w0 = np.broadcast_to(np.asarray(offset_weight, dtype=float), (rows,))
@@ -200,18 +198,18 @@ def track_orders_vk(time_s, angle_deg, channels: dict, *, orders=(0.5, 1.0, 2.0,
     (start, end) time (s) where it may be non-zero (default: everywhere)."""
     for name, v in (("bandwidth_factor", bandwidth_factor), ("min_bandwidth_hz", min_bandwidth_hz)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            _fail(name, v, "a finite number > 0")
+            fail(name, v, "a finite number > 0")
     if bandwidth_hz is not None and not (math.isfinite(bandwidth_hz) and bandwidth_hz > 0):
-        _fail("bandwidth_hz", bandwidth_hz, "a finite bandwidth > 0 Hz")
+        fail("bandwidth_hz", bandwidth_hz, "a finite bandwidth > 0 Hz")
     orders = tuple(float(k) for k in orders)
     if not orders or any(not (k > 0 and math.isfinite(k)) for k in orders):
-        _fail("orders", orders, "orders > 0")
+        fail("orders", orders, "orders > 0")
     theta = unwrap_angle_deg(angle_deg)
     t, theta, chans, fs = _uniform(time_s, theta, {c: np.asarray(x, dtype=float) for c, x in channels.items()})
     spd = np.gradient(theta, t) / 360.0
     fixed_hz = tuple(float(f) for f in fixed_hz)
     if any(not (math.isfinite(f) and f > 0) for f in fixed_hz):
-        _fail("fixed_hz", fixed_hz, "frequencies > 0 Hz")
+        fail("fixed_hz", fixed_hz, "frequencies > 0 Hz")
     f_top = max([max(orders) * float(np.max(spd))] + list(fixed_hz))
     q = max(1, int(fs // (min_rate_per_order * f_top)))
     if q > 1:
@@ -276,7 +274,7 @@ def track_orders_vk(time_s, angle_deg, channels: dict, *, orders=(0.5, 1.0, 2.0,
     r0, r1 = math.ceil(theta[0] / 360.0), math.floor(theta[-1] / 360.0)
     marks = 360.0 * (np.arange(r0, r1) + 0.5)
     if marks.size < 2:
-        _fail("shaft_angle_deg", f"{theta[0]:.1f}..{theta[-1]:.1f} deg", "a recording of at least 2 revolutions")
+        fail("shaft_angle_deg", f"{theta[0]:.1f}..{theta[-1]:.1f} deg", "a recording of at least 2 revolutions")
     t_mark = np.interp(marks, theta, t)
     edges = np.interp(360.0 * np.arange(r0, r1 + 1), theta, t)
     sp_mark = 1.0 / np.diff(edges)

@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from msgs_util.errors import fail
 from msgs_util.topics import MONITOR_NODE, ZONE_TASK, status_name
 
 __all__ = ["ZoneLimits", "assess", "zone_track", "zone_status", "ZONE_STATUS_NAME", "ZONES", "DEFAULT_PROBES",
@@ -39,10 +40,6 @@ ZONES = ("A", "B", "C", "D")
 #: (name, direction from +y towards +z, deg)
 DEFAULT_PROBES = (("Y", 0.0), ("Z", 90.0))
 _LEVEL = {"OK": 0, "WARN": 1, "ERROR": 2}
-
-
-def _fail(name, value, allowed):
-    raise ValueError(f"{name} = {value!r} is invalid: allowed {allowed}")
 
 
 @dataclass(frozen=True)
@@ -62,11 +59,11 @@ class ZoneLimits:
         for f in ("k_ab", "k_bc", "k_cd", "alarm_factor", "trip_factor", "n_min_rpm", "n_max_rpm"):
             v = getattr(self, f)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                _fail(f"zones.{f}", v, "a finite number > 0")
+                fail(f"zones.{f}", v, "a finite number > 0")
         if not self.k_ab < self.k_bc < self.k_cd:
-            _fail("zones.k_bc", self.k_bc, f"k_ab < k_bc < k_cd (k_ab = {self.k_ab:g}, k_cd = {self.k_cd:g})")
+            fail("zones.k_bc", self.k_bc, f"k_ab < k_bc < k_cd (k_ab = {self.k_ab:g}, k_cd = {self.k_cd:g})")
         if not self.n_min_rpm < self.n_max_rpm:
-            _fail("zones.n_max_rpm", self.n_max_rpm, f"a speed above n_min_rpm = {self.n_min_rpm:g}")
+            fail("zones.n_max_rpm", self.n_max_rpm, f"a speed above n_min_rpm = {self.n_min_rpm:g}")
 
     def boundaries_um(self, speed_hz) -> dict:
         """Boundaries and limits (um) at ``speed_hz`` (scalar or array)."""
@@ -88,12 +85,12 @@ def _probes(probes):
             name, ang = item
             ang = float(ang)
         except (TypeError, ValueError):
-            _fail("probes", item, "(name, angle_deg) pairs")
+            fail("probes", item, "(name, angle_deg) pairs")
         if not (isinstance(name, str) and name and math.isfinite(ang)):
-            _fail("probes", item, "(name, finite angle in deg from +y towards +z)")
+            fail("probes", item, "(name, finite angle in deg from +y towards +z)")
         out.append((name, ang))
     if not out:
-        _fail("probes", probes, "at least one (name, angle_deg)")
+        fail("probes", probes, "at least one (name, angle_deg)")
     return out
 
 
@@ -101,9 +98,9 @@ def _probe_signals(y_m, z_m, probes):
     y = np.asarray(y_m, dtype=float)
     z = np.asarray(z_m, dtype=float)
     if y.shape != z.shape or y.ndim != 1 or y.size < 2:
-        _fail("y_m, z_m", (y.shape, z.shape), "two 1-D arrays of the same length >= 2")
+        fail("y_m, z_m", (y.shape, z.shape), "two 1-D arrays of the same length >= 2")
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(z))):
-        _fail("y_m, z_m", "non-finite values", "finite displacements in m")
+        fail("y_m, z_m", "non-finite values", "finite displacements in m")
     return {name: y * math.cos(math.radians(a)) + z * math.sin(math.radians(a)) for name, a in _probes(probes)}
 
 
@@ -117,7 +114,7 @@ def assess(y_m, z_m, speed_hz: float, limits: ZoneLimits | None = None, probes=D
     lim = limits or ZoneLimits()
     if isinstance(speed_hz, bool) or not isinstance(speed_hz, (int, float, np.floating)) \
             or not math.isfinite(speed_hz) or speed_hz <= 0:
-        _fail("speed_hz", speed_hz, "a finite speed > 0 Hz")
+        fail("speed_hz", speed_hz, "a finite speed > 0 Hz")
     sig = _probe_signals(y_m, z_m, probes)
     b = {k: float(v) for k, v in lim.boundaries_um(speed_hz).items()}
     per = {}

@@ -37,12 +37,14 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from .cdr import chunk_to_cdr
 from .chunk import Chunk
+from .errors import fail
 from .topics import MSG_TYPE, VIBRATION_TOPIC, resolve
 
 __all__ = ["LATERAL_UNITS", "TORSIONAL_UNITS", "ANGLE_UNITS", "ImportSpec", "Recording", "ImportError_", "read_csv",
@@ -61,8 +63,8 @@ class ImportError_(ValueError):
     """A recording that cannot be imported (the message names the field, the value, what is allowed)."""
 
 
-def _fail(name: str, value, allowed: str):
-    raise ImportError_(f"{name} = {value!r} is invalid: allowed {allowed}")
+#: the shared check error (msgs_util.errors.fail) as this module's ImportError_
+_fail = partial(fail, error=ImportError_)
 
 
 @dataclass(frozen=True)

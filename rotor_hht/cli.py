@@ -8,6 +8,9 @@ Subcommands are registered by each module's ``register(subparsers)``:
 ``rotor_hht.cli_evaluate`` (evaluate, tune-detector, evaluate-onset, imf-stability) and
 ``rotor_hht.cli_import`` (import).
 
+A subcommand module that does not import (a broken installation) is an error naming it (exit
+status 1), never a command silently missing from the list.
+
 Errors: a bad input (configuration value, option, file, recording) and a diverged
 simulation end the command with one line ``rotor-hht: error: ...`` on stderr and exit
 status 2, never a traceback (set ``ROTOR_HHT_DEBUG=1`` to see the traceback); Ctrl-C
@@ -35,12 +38,15 @@ def build_parser() -> Parser:
     for name in _MODULES:
         try:
             mod = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:      # that part of the tool is not there (yet)
-                continue
-            raise
+        except ImportError as exc:    # a broken installation: no command may go missing unsaid
+            raise CommandModuleError(f"the command module {name} cannot be imported ({type(exc).__name__}: "
+                                     f"{exc}): reinstall rotor_hht (pip install -e .)") from exc
         mod.register(sub)
     return parser
+
+
+class CommandModuleError(ImportError):
+    """A subcommand module of :data:`_MODULES` that does not import; the message names it."""
 
 
 def _message(exc: BaseException) -> str:
@@ -56,7 +62,13 @@ def main(argv=None) -> int:
     if argv[:1] == ["--version"]:          # without importing every subcommand
         print(f"rotor-hht {__version__}")
         return 0
-    parser = build_parser()
+    try:
+        parser = build_parser()
+    except CommandModuleError as exc:
+        if os.environ.get("ROTOR_HHT_DEBUG"):
+            raise
+        print(f"rotor-hht: error: {exc}", file=sys.stderr)
+        return 1
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:             # --help (0) or a bad argument (2, one line already printed)

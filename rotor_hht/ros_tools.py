@@ -35,6 +35,7 @@ from pathlib import Path
 
 from msgs_util.signals import StopSignals, run_node
 from msgs_util.topics import DEFAULT_RECORD_TOPICS, FAULT_TOPIC, QosSpec, qos_for_topic, resolve
+from rotor_hht.cli_checks import CliError
 from rotor_hht.launch_checks import check_namespace, check_out_path, check_params_file, check_playable
 from rotor_hht.netns import _ensure_netns, _pending_loop_guard, ensure_netns, in_private_netns, netns_problem, ros_env  # noqa: F401
 
@@ -43,11 +44,6 @@ __all__ = ["DEFAULT_RECORD_TOPICS", "FAULT_TOPIC"]
 
 #: how long ``rotor-hht run`` waits to hear the monitor before it starts the simulator anyway
 MONITOR_MATCH_TIMEOUT_S = 60.0
-
-
-def _fail(msg: str) -> int:
-    print(f"rotor-hht: error: {msg}", file=sys.stderr)
-    return 2
 
 
 # --------------------------------------------------------------------------- ROS helpers
@@ -155,7 +151,7 @@ class _Recorder:
 def _cmd_record(args) -> int:
     problem = check_out_path(args.out) or check_namespace(args.namespace)
     if problem:
-        return _fail(problem)
+        raise CliError(problem)
     rc = _ensure_netns(["record", "--out", args.out, "--namespace", args.namespace, *args.topics])
     if rc is not None:
         return rc
@@ -165,11 +161,7 @@ def _cmd_record(args) -> int:
     topics = [resolve(t, args.namespace) for t in (args.topics or DEFAULT_RECORD_TOPICS)]
 
     def body(node, stop):
-        from msgs_util.mcap_write import McapError
-        try:
-            rec = _Recorder(node, args.out, topics)
-        except McapError as exc:
-            return _fail(str(exc))
+        rec = _Recorder(node, args.out, topics)      # a McapError ends the command (rotor_hht.cli)
         try:
             while rclpy.ok() and not stop.stopped:
                 rclpy.spin_once(node, timeout_sec=0.1)
@@ -195,14 +187,12 @@ def _read_mcap(path: str):
 
 def _cmd_play(args) -> int:
     if args.rate <= 0:
-        print("rotor-hht: error: --rate must be > 0", file=sys.stderr)
-        return 2
+        raise CliError("--rate must be > 0")
     if not Path(args.file).exists():
-        print(f"rotor-hht: error: {args.file}: no such file", file=sys.stderr)
-        return 2
+        raise CliError(f"{args.file}: no such file")
     problem = check_playable(args.file)
     if problem:
-        return _fail(problem)
+        raise CliError(problem)
     argv = ["play", args.file, "--rate", repr(args.rate), "--wait-for-subscribers", str(args.wait_for_subscribers)]
     rc = _ensure_netns(argv + (["--loop"] if args.loop else []))
     if rc is not None:
@@ -255,7 +245,7 @@ def _cmd_delay(args) -> int:
     (the clock's time of its first sample; msgs_util/README.md), over a moving window."""
     problem = check_namespace(args.namespace)
     if problem:
-        return _fail(problem)
+        raise CliError(problem)
     argv = ["delay", "--topic", args.topic, "--namespace", args.namespace, "--count", str(args.count),
             "--window", str(args.window)] + (["--use-sim-time"] if args.use_sim_time else []) + \
         (["--json"] if args.json else [])
@@ -356,14 +346,14 @@ def _popen_in_group(cmd, env, pgid: int) -> subprocess.Popen:
 
 def _cmd_run(args) -> int:
     if args.duration is not None and args.duration <= 0:
-        return _fail("--duration must be > 0")
+        raise CliError("--duration must be > 0")
     if args.real_time_factor < 0:
-        return _fail("--real-time-factor must be >= 0")
+        raise CliError("--real-time-factor must be >= 0")
     problem = (check_namespace(args.namespace)
                or (check_params_file(args.params_file, args.case) if args.params_file else None)
                or (check_out_path(args.record, "--record") if args.record else None))
     if problem:
-        return _fail(problem)
+        raise CliError(problem)
     argv = ["run", "--case", args.case, "--real-time-factor", repr(args.real_time_factor),
             "--model", args.model, "--namespace", args.namespace, "--rotor-id", args.rotor_id]
     if args.duration is not None:

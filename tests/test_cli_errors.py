@@ -516,3 +516,27 @@ def test_evaluate_help_names_the_report_file_it_writes(capsys):
     assert main(["evaluate", "--help"]) == 0
     out = " ".join(capsys.readouterr().out.split())
     assert "report_seed<S>.json" in out and " report.json" not in out
+
+
+# ----------------------------------------------------------------------------- command modules
+@pytest.mark.parametrize("body, cause", [
+    (None, "No module named 'rotor_hht_no_such_cli'"),                       # the module is not there
+    ("import rotor_hht_missing_dependency\n", "No module named 'rotor_hht_missing_dependency'"),   # its import fails
+])
+def test_a_command_module_that_does_not_import_is_an_error_naming_it(tmp_path, monkeypatch, capsys, body, cause):
+    """A command module that cannot be imported stops the command line with one line naming the module
+    and the cause (exit 1), instead of the command silently missing from the list."""
+    import rotor_hht.cli as cli
+    if body is not None:
+        (tmp_path / "rotor_hht_no_such_cli.py").write_text(body)
+        monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(cli, "_MODULES", cli._MODULES + ("rotor_hht_no_such_cli",))
+    monkeypatch.delenv("ROTOR_HHT_DEBUG", raising=False)
+    with pytest.raises(cli.CommandModuleError, match="rotor_hht_no_such_cli"):
+        cli.build_parser()
+    assert main(["simulate", "--help"]) == 1
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert cap.out == "" and len(lines) == 1 and "Traceback" not in cap.err
+    assert lines[0].startswith("rotor-hht: error: the command module rotor_hht_no_such_cli cannot be imported")
+    assert cause in lines[0]
