@@ -3,109 +3,22 @@
 A recording is a dict of 1-D arrays named like the simulator's channels
 (``lateral_y_m``, ``lateral_z_m``, ``torsional_rad``, optionally ``time_s``,
 ``shaft_angle_deg``, ...), plus the sample rate and the shaft speed.
-:func:`analyze_arrays` does the work; loaders turn a file into
-``(arrays, fs, f_rot)`` and are looked up by file suffix in :data:`LOADERS`
-(``.npz`` and ``.mcap`` here; more with :func:`register_loader`).
+:func:`analyze_arrays` does the work; :func:`hht_monitor_node.recordings.load_recording`
+turns a file into ``(arrays, fs, f_rot)``. :func:`window_summary` is the HHT summary of one
+window (also of the windows :func:`hht_monitor_node.analyze_mcap.analyze_mcap` analyses).
 """
 from __future__ import annotations
 
 import math
-import zipfile
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from .hht import fft_spectrum, fft_window_for, hht, spectral_peaks
 from .hht._checks import check_positive_int, check_rate, check_signal
+from .recordings import CHANNELS
 
-__all__ = ["CHANNELS", "LOADERS", "register_loader", "load_recording", "load_npz", "window_summary",
-           "analyze_arrays"]
-
-#: channel -> (name in figures, unit)
-CHANNELS = {"lateral_y_m": ("vertical", "m"), "lateral_z_m": ("horizontal", "m"),
-            "torsional_rad": ("torsional", "rad")}
-
-Loader = Callable[[Path], tuple[dict, float, float]]
-LOADERS: dict[str, Loader] = {}
-
-
-def register_loader(suffix: str, loader: Loader) -> None:
-    """Use ``loader(path) -> (arrays, fs, f_rot)`` for files ending in ``suffix`` (e.g. ".mcap")."""
-    if not isinstance(suffix, str) or not suffix.startswith("."):
-        raise ValueError(f"suffix = {suffix!r} is invalid: allowed a file suffix such as '.mcap'")
-    LOADERS[suffix.lower()] = loader
-
-
-def load_recording(path) -> tuple[dict, float, float]:
-    """Load ``path`` with the loader registered for its suffix."""
-    p = Path(path)
-    loader = LOADERS.get(p.suffix.lower())
-    if loader is None:
-        raise ValueError(f"file = {str(p)!r} has an unsupported suffix {p.suffix!r}: allowed "
-                         + ", ".join(sorted(LOADERS)))
-    if not p.is_file():
-        raise ValueError(f"file = {str(p)!r} is invalid: allowed an existing file")
-    return loader(p)
-
-
-def _rates_from_arrays(arrays: dict) -> tuple[float, float]:
-    t = arrays.get("time_s")
-    ang = arrays.get("shaft_angle_deg")
-    if t is None or ang is None or np.size(t) < 2:
-        raise ValueError("recording has no sample_rate_hz / speed_hz and no time_s and shaft_angle_deg "
-                         "to derive them from: allowed a recording with either")
-    t = np.asarray(t, dtype=float)
-    ang = np.asarray(ang, dtype=float)
-    fs = 1.0 / float(np.median(np.diff(t)))
-    f_rot = (ang[-1] - ang[0]) / (t[-1] - t[0]) / 360.0
-    return check_rate(fs, "sample_rate_hz (from time_s)"), check_rate(f_rot, "speed_hz (from shaft_angle_deg)")
-
-
-def load_npz(path) -> tuple[dict, float, float]:
-    """A ``.npz`` of channel arrays; ``sample_rate_hz`` and ``speed_hz`` scalars if present,
-    else derived from ``time_s`` and ``shaft_angle_deg``."""
-    with open(path, "rb") as fh:
-        magic = fh.read(4)
-    if magic != b"PK\x03\x04":
-        raise ValueError(f"file = {str(path)!r} is not a .npz archive (starts with {magic!r}): allowed a file "
-                         "written by numpy.savez (e.g. by 'rotor-hht simulate')")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: np.asarray(data[k]) for k in data.files}
-    except (ValueError, OSError, EOFError, KeyError) as exc:
-        raise ValueError(f"file = {str(path)!r} cannot be read as .npz ({exc}): allowed numeric arrays "
-                         "written by numpy.savez") from None
-    except zipfile.BadZipFile as exc:
-        raise ValueError(f"file = {str(path)!r} is a damaged .npz archive ({exc})") from None
-    scalars = {}
-    for k in ("sample_rate_hz", "speed_hz"):
-        if k in arrays and np.ndim(arrays[k]) == 0:
-            v = arrays.pop(k)
-            try:
-                scalars[k] = float(v)
-            except (TypeError, ValueError):
-                raise ValueError(f"{k} = {v.item()!r} in {str(path)!r} is invalid: allowed a number in Hz") from None
-    if "sample_rate_hz" in scalars and "speed_hz" in scalars:
-        return (arrays, check_rate(scalars["sample_rate_hz"], "sample_rate_hz"),
-                check_rate(scalars["speed_hz"], "speed_hz"))
-    fs, f_rot = _rates_from_arrays(arrays)
-    return (arrays, check_rate(scalars.get("sample_rate_hz", fs), "sample_rate_hz"),
-            check_rate(scalars.get("speed_hz", f_rot), "speed_hz"))
-
-
-LOADERS[".npz"] = load_npz
-
-
-def _load_mcap(path) -> tuple[dict, float, float]:
-    """``.mcap``: the ``/rotor/vibration`` samples (:func:`hht_monitor_node.offline.load_mcap`).
-    ``rotor-hht analyze FILE.mcap`` does not come here: it runs the monitor pipeline on the chunks
-    (:func:`hht_monitor_node.offline.analyze_mcap`)."""
-    from hht_monitor_node.analyze_mcap import load_mcap
-    return load_mcap(path)
-
-
-LOADERS[".mcap"] = _load_mcap
+__all__ = ["window_summary", "analyze_arrays"]
 
 
 def _num(v: float, digits: int = 6):

@@ -15,19 +15,17 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
-
-from hht_monitor_node.offline import _ANALYSIS_NAMES, _clean, results_path, run_mcap
 from msgs_util.topics import VIBRATION_TOPIC
 
-from .pipeline import DEFAULT_CHANNELS, WindowResult
+from .analysis import window_summary
+from .messages import json_safe
+from .offline import results_path, run_mcap
+from .pipeline import WindowResult
+from .recordings import CHANNELS, unwrapped_deg
 from .results_mcap import write_results_mcap
 
-#: wire channel -> the analysis' (simulator) channel name
-_SUMMARY_CHANNELS = ("lateral_y_m", "lateral_z_m", "torsional_rad")
-_UNITS = {"lateral_y_m": ("vertical", "m"), "lateral_z_m": ("horizontal", "m"), "torsional_rad": ("torsional", "rad")}
+__all__ = ["analyze_mcap", "format_report"]
 
-# --------------------------------------------------------------------------- the analysis
 
 def _window_record(r: WindowResult, log_ns: int) -> dict:
     d = r.as_dict()
@@ -35,10 +33,6 @@ def _window_record(r: WindowResult, log_ns: int) -> dict:
     d["t_end"] = r.t0 + (r.n - 1) / r.fs
     d["log_time_ns"] = int(log_ns)
     return d
-
-
-def _unwrapped(angle: np.ndarray) -> np.ndarray:
-    return np.rad2deg(np.unwrap(np.deg2rad(angle))) if angle.size else angle
 
 
 def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: int | None = 1,
@@ -122,7 +116,6 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
         report["note"] = (f"recording cut ({info.stop_reason}): analysed up to the last complete MCAP chunk; "
                           f"{pipe.pending_samples} samples of an unfinished window not analysed")
     if summary or figures:
-        from .analysis import window_summary
         from .hht import hht
         from .hht.emd import resolve_options
         opts = dict(hht_options or {})
@@ -132,7 +125,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
                 continue
             want_fig = figures and out is not None and k < n_fig
             chans = {}
-            for c in _SUMMARY_CHANNELS:
+            for c in CHANNELS:
                 if not (summary or want_fig):
                     break
                 if c not in arrays:
@@ -144,10 +137,10 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
                     chans[c] = s
                 if want_fig:
                     from .figures import four_panel_figure
-                    label, unit = _UNITS[c]
+                    label, unit = CHANNELS[c]
                     fp = out / f"{src.stem}_w{r.index}_{c}.png"
                     four_panel_figure(arrays[c], r.fs, r.f_rot, fp, unit=unit, result=h,
-                                      shaft_angle_deg=_unwrapped(arrays["shaft_angle_deg"]),
+                                      shaft_angle_deg=unwrapped_deg(arrays["shaft_angle_deg"]),
                                       title=f"{src.name}: {label} response, window {r.index} "
                                             f"(decision {r.decision})")
                     report["figures"].append(str(fp))
@@ -169,7 +162,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
                         "total_s": time.perf_counter() - t_start,
                         "x_realtime_pipeline": (report["recording_s"] / (run.decode_s + run.pipeline_s))
                         if run.decode_s + run.pipeline_s > 0 else None}
-    report = _clean(report)
+    report = json_safe(report)
     if out is not None and write_json:
         (out / "analysis.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     return report
@@ -210,37 +203,3 @@ def format_report(rep: dict) -> str:
     if rep.get("figures"):
         lines.append(f"wrote {len(rep['figures'])} figure(s)")
     return "\n".join(lines)
-
-
-# --------------------------------------------------------------------------- loader for analysis.py
-
-def load_mcap(path) -> tuple[dict, float, float]:
-    """``(arrays, fs, f_rot)`` of a recording's ``/rotor/vibration`` in the analysis' channel names
-    (``shaft_angle_deg``, ``lateral_y_m``, ``lateral_z_m``, ``torsional_rad``, ``time_s``,
-    ``sample_index``), on the sample grid first..last index; missing samples are NaN."""
-    from msgs_util.mcap_read import load_stream
-    st = load_stream(path)
-    d = st["data"]
-    idx = d["sample_index"]
-    if idx.size < 2:
-        raise ValueError(f"{path}: {idx.size} vibration sample(s): allowed a recording with at least 2")
-    n = int(idx[-1] - idx[0] + 1)
-    pos = idx - idx[0]
-    arrays = {"sample_index": np.arange(idx[0], idx[-1] + 1, dtype=np.int64)}
-    fs = float(st["fs"])
-    arrays["time_s"] = float(d["time"][0]) + np.arange(n) / fs
-    for role, name in _ANALYSIS_NAMES.items():
-        wire = DEFAULT_CHANNELS[role]
-        if wire not in d:
-            if role in ("lateral_z", "torsional"):
-                continue                     # optional: a plant may not measure it
-            raise ValueError(f"{path}: /rotor/vibration has no channel {wire!r}")
-        a = np.full(n, np.nan)
-        a[pos] = d[wire]
-        arrays[name] = a
-    ang = _unwrapped(np.asarray(d[DEFAULT_CHANNELS["angle"]], dtype=float))
-    ok = np.isfinite(ang)
-    f_rot = float((ang[ok][-1] - ang[ok][0]) / ((idx[ok][-1] - idx[ok][0]) / fs) / 360.0) if ok.sum() > 1 else 0.0
-    return arrays, fs, f_rot
-
-

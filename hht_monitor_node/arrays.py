@@ -1,9 +1,8 @@
-"""A recording held as arrays into the monitor pipeline: cut into vibration chunks, fed in order.
+"""A recording held as arrays cut into vibration chunks, as the simulator publishes them.
 
     chunks = arrays_to_chunks({"shaft_angle_deg": a, "lateral_y_m": y, ...}, fs)
-    results, pipe = run_arrays(arrays, fs)        # WindowResults and the MonitorPipeline
 
-(also importable from :mod:`hht_monitor_node.pipeline`).
+:func:`hht_monitor_node.pipeline.run_arrays` feeds them to a monitor pipeline.
 """
 from __future__ import annotations
 
@@ -11,7 +10,7 @@ import numpy as np
 
 from msgs_util.chunk import Chunk
 
-__all__ = ["arrays_to_chunks", "run_arrays"]
+__all__ = ["arrays_to_chunks"]
 
 
 def arrays_to_chunks(arrays: dict, fs: float, *, chunk_size: int = 90, first_index: int = 0, t0: float | None = None,
@@ -45,14 +44,3 @@ def arrays_to_chunks(arrays: dict, fs: float, *, chunk_size: int = 90, first_ind
         e = min(n, s + int(chunk_size))
         out.append(Chunk(tuple(wire), units, fs, first_index + s, t0 + s / fs, cols[s:e], {"stream": "vibration"}))
     return out
-
-
-def run_arrays(arrays: dict, fs: float, *, chunk_size: int = 90, pipeline=None,
-               **pipeline_options) -> tuple[list, object]:
-    """Feed a recording through a (new) :class:`MonitorPipeline` in chunks; return the results and the pipeline."""
-    from .pipeline import MonitorPipeline
-    pipe = pipeline if pipeline is not None else MonitorPipeline(**pipeline_options)
-    results: list = []
-    for c in arrays_to_chunks(arrays, fs, chunk_size=chunk_size):
-        results.extend(pipe.feed(c))
-    return results, pipe

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from .hht import HHTResult, fft_spectrum, fft_window_for, hht, spectral_peaks  # noqa: E402
 from .hht._checks import check_rate, check_signal  # noqa: E402
 
-__all__ = ["four_panel_figure", "orbit_figure", "campbell_figure", "campbell_crossings", "choose_f_max", "scaled_unit",
+__all__ = ["four_panel_figure", "orbit_figure", "campbell_figure", "campbell_crossings", "choose_f_max", "scaled_unit", "save_figure",
            "FOUR_PANEL_AXES"]
 
 FOUR_PANEL_AXES = 5          # waveform, FFT, IF, HHS and the HHS colour bar
@@ -63,7 +63,8 @@ def choose_f_max(result: HHTResult, f_rot: float, *, min_share: float = 0.01) ->
     return min(np.ceil(top / f_rot) * f_rot, result.fs / 2.0)
 
 
-def _save(fig: Figure, out) -> Figure:
+def save_figure(fig: Figure, out) -> Figure:
+    """Write ``fig`` to ``out`` (its folder created) at the figures' resolution; return it."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=_DPI)
@@ -189,7 +190,7 @@ def four_panel_figure(signal, fs: float, f_rot: float, out, *, unit: str = "m", 
     fig.draw_without_rendering()
     fig.set_layout_engine("none")
     _label_peaks(fig, ax_fft, peaks, f / f_rot, amp * k, k)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _label_peaks(fig, ax, peaks, orders_axis, bars, k) -> None:
@@ -290,7 +291,7 @@ def orbit_figure(y, z, out, *, unit: str = "m", title: str = "", clearance: floa
     ax.set(xlabel=f"horizontal z ({uname})", ylabel=f"vertical y ({uname})", title=title or "orbit")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 _KIND_STYLE = {"forward": "-", "backward": "--", "torsional": "-.", "axial": ":"}
@@ -415,4 +416,4 @@ def campbell_figure(speeds_hz, freqs_hz_2d, labels, out, *, title: str = "Campbe
     ax.grid(alpha=0.3)
     fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8,
                title="modes, orders (circles: crossings)", title_fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)

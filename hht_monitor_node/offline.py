@@ -29,7 +29,6 @@ A recording cut by a crash (``kill -9``) is read up to its last complete MCAP ch
 from __future__ import annotations
 
 import hashlib
-import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -44,6 +43,7 @@ from msgs_util.mcap_write import McapError
 from msgs_util.topics import MSG_TYPE, VIBRATION_TOPIC
 
 from .pipeline import MonitorPipeline, WindowResult
+from .recordings import ANALYSIS_NAMES
 
 __all__ = ["NODE_DEFAULTS", "OfflineRun", "Output", "iter_vibration", "run_mcap"]
 
@@ -86,7 +86,7 @@ class _SampleBuffer:
         roles = None
         for c in self.chunks:
             if max(a, c.first_index) < min(b + 1, c.end_index):
-                roles = [r for r in _ANALYSIS_NAMES if channels.get(r) is not None and channels[r] in c.channels]
+                roles = [r for r in ANALYSIS_NAMES if channels.get(r) is not None and channels[r] in c.channels]
                 break
         if roles is None:
             return None
@@ -109,7 +109,7 @@ class _SampleBuffer:
             self.n -= self.chunks.pop(0).n
         if not have.all():
             return None
-        return {_ANALYSIS_NAMES[r]: np.ascontiguousarray(out[:, j]) for j, r in enumerate(roles)}
+        return {ANALYSIS_NAMES[r]: np.ascontiguousarray(out[:, j]) for j, r in enumerate(roles)}
 
 
 @dataclass
@@ -409,25 +409,3 @@ def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | 
 def results_path(recording, out_dir) -> Path:
     """``out_dir/<name>.results.mcap`` for ``recording`` ``<name>.mcap``."""
     return Path(out_dir) / f"{Path(recording).stem}.results.mcap"
-
-
-def _clean(obj):
-    """NaN / inf -> None, numpy scalars -> Python, recursively (JSON-ready)."""
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    return obj
-
-
-_ANALYSIS_NAMES = {"angle": "shaft_angle_deg", "lateral_y": "lateral_y_m", "lateral_z": "lateral_z_m",
-                   "torsional": "torsional_rad"}

@@ -62,6 +62,7 @@ import numpy as np
 from msgs_util.chunk import Chunk, unpack_chunk
 from msgs_util.stream_check import StreamChecker
 
+from .arrays import arrays_to_chunks
 from .detector import Detector, DetectorConfig, InvalidWindow
 from .features import compute_features
 
@@ -474,6 +475,12 @@ class MonitorPipeline:
         return orders, zones
 
 
-# --------------------------------------------------------------------------- arrays -> chunks
-# (in their own module; re-exported here, where callers have always found them)
-from .arrays import arrays_to_chunks, run_arrays  # noqa: E402
+def run_arrays(arrays: dict, fs: float, *, chunk_size: int = 90, pipeline=None,
+               **pipeline_options) -> tuple[list, MonitorPipeline]:
+    """Feed a recording held as arrays (:func:`~hht_monitor_node.arrays.arrays_to_chunks`) through a
+    (new) :class:`MonitorPipeline` in chunks; return the results and the pipeline."""
+    pipe = pipeline if pipeline is not None else MonitorPipeline(**pipeline_options)
+    results: list = []
+    for c in arrays_to_chunks(arrays, fs, chunk_size=chunk_size):
+        results.extend(pipe.feed(c))
+    return results, pipe

@@ -19,7 +19,7 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import FuncFormatter  # noqa: E402
 
-from .figures import _save, scaled_unit  # noqa: E402
+from .figures import save_figure, scaled_unit  # noqa: E402
 from .order_tracking import (  # noqa: E402
     CHANNEL_NAMES,
     OrderTrack,
@@ -128,7 +128,7 @@ def bode_figure(track: OrderTrack, channel: str, out, *, unit: str = "m", title:
     fig.legend(*ax_a.get_legend_handles_labels(), loc="outside right upper", title="order", fontsize=8)
     if method:
         fig.supxlabel(method, fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def polar_figure(track: OrderTrack, channel: str, out, *, order: float = 1.0, unit: str = "m", title: str = "",
@@ -165,7 +165,7 @@ def polar_figure(track: OrderTrack, channel: str, out, *, order: float = 1.0, un
     ax.legend(loc="lower left", bbox_to_anchor=(-0.08, -0.08), fontsize=8)
     fig.supxlabel(f"radius: {order_label(order)} amplitude, 0-peak ({uname})\nangle: phase to the keyphasor (deg; "
                   "counterclockwise positive, a lag turns clockwise)", fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def waterfall_figure(orders_axis, speeds_o, spec_o, freq_hz, speeds_f, spec_f, out, *, unit: str = "m",
@@ -210,7 +210,7 @@ def waterfall_figure(orders_axis, speeds_o, spec_o, freq_hz, speeds_f, spec_f, o
     cb.set_label(f"amplitude, 0-peak ({uname}), log scale")
     if title:
         fig.suptitle(title)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def centreline_figure(speed_hz, y_mean_m, z_mean_m, out, *, clearance_m: float | None = None,
@@ -243,7 +243,7 @@ def centreline_figure(speed_hz, y_mean_m, z_mean_m, out, *, clearance_m: float |
     cb = fig.colorbar(sc, ax=[ax_w, ax_z])
     cb.set_label("shaft speed (Hz)")
     fig.suptitle(title or "shaft centreline (mean position per revolution)")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def zone_figure(zt: dict, out, *, title: str = "") -> Figure:
@@ -292,7 +292,7 @@ def zone_figure(zt: dict, out, *, title: str = "") -> Figure:
     ax.grid(alpha=0.3, which="both")
     _rpm_axis(ax)
     fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def hhs_time_figure(result, time_s, speed_hz, out, *, f_max_hz: float, unit: str = "m", title: str = "",
@@ -324,7 +324,7 @@ def hhs_time_figure(result, time_s, speed_hz, out, *, f_max_hz: float, unit: str
     ax_s.plot(t, s, color="k", lw=1.0)
     ax_s.set(xlabel="time (s)", ylabel="speed (Hz)")
     ax_s.grid(alpha=0.3)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def runup_figures(rec, tr, zt, segs, out: Path, clearance_m, centre, clr_note, hhs, criticals, criticals_note, revs,

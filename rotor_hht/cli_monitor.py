@@ -203,8 +203,9 @@ def _monitor_settings(args):
 
 
 def _cmd_analyze(args) -> int:
-    from hht_monitor_node.analysis import analyze_arrays, load_recording
+    from hht_monitor_node.analysis import analyze_arrays
     from hht_monitor_node.hht.emd import resolve_options
+    from hht_monitor_node.recordings import load_recording
     src = Path(args.file)
     is_mcap = src.suffix.lower() == ".mcap" or src.is_dir()
     input_file(src, "FILE", allow_dir=is_mcap)

@@ -15,7 +15,7 @@ try:
 except ModuleNotFoundError:          # running from a checkout without an installed package
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hht_monitor_node.analysis import analyze_arrays, load_npz
+from hht_monitor_node.analysis import analyze_arrays
 from hht_monitor_node.figures import (
     FOUR_PANEL_AXES,
     campbell_crossings,
@@ -23,6 +23,7 @@ from hht_monitor_node.figures import (
     four_panel_figure,
     orbit_figure,
 )
+from hht_monitor_node.recordings import load_npz
 from rotor_hht import cli_monitor as cli
 
 FR = 14.64

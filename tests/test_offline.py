@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from _sim import recorded_arrays
 
-from hht_monitor_node.analyze_mcap import analyze_mcap, load_mcap
+from hht_monitor_node.analyze_mcap import analyze_mcap
 from hht_monitor_node.messages import STREAM_STATUS_NAME
 from hht_monitor_node.offline import results_path, run_mcap
 from hht_monitor_node.pipeline import MonitorPipeline, arrays_to_chunks, run_arrays
+from hht_monitor_node.recordings import load_mcap
 from msgs_util.cdr import chunk_to_cdr
 from msgs_util.mcap_read import read_messages
 from msgs_util.mcap_write import McapRecorder
@@ -265,7 +266,7 @@ def test_max_windows_stops_early(recording, reference):
 
 
 def test_mcap_loader_for_the_array_analysis(tmp_path, crack_rub):
-    from hht_monitor_node.analysis import load_recording
+    from hht_monitor_node.recordings import load_recording
     arrays, fs = crack_rub
     chunks = [c for i, c in enumerate(arrays_to_chunks(arrays, fs, chunk_size=90)) if i != 3]
     path = _write(tmp_path / "gap.mcap", chunks)
