@@ -23,10 +23,10 @@ What is reproducible where (``bags/manifest.json`` says it per bag):
 * **On any machine**: LAPACK picks its kernels by CPU, so the complex modes of the reduced
   model, and with them every sample, differ in the last bits. The topics, message count,
   log times, sequence numbers, sample indices, times and shaft angles are exact everywhere.
-  A **periodic** case (``period`` > 0: healthy, crack and rub at the preset) keeps its orbit:
+  A **periodic** case (``period`` > 0: all four at the preset) keeps its orbit:
   every channel agrees within :data:`PERIODIC_TOL` of its peak-to-peak and the period is the
-  same. A case that is **not periodic** (crack_rub at the preset) turns any last-bit
-  difference into another trajectory within a few revolutions, so only its statistics
+  same. A case that is **not periodic** (none at the preset; crack_rub at
+  ``paper_light_damping``) turns any last-bit difference into another trajectory within a few revolutions, so only its statistics
   are reproducible: they lie within :data:`SIGMAS` standard deviations of an ensemble of
   :data:`ENSEMBLE` trajectories with the stator offset changed in the 9th digit
   (:data:`PERTURBATION` x k, k = 1 .. ENSEMBLE). Its decisions are statistics too: every
@@ -213,23 +213,25 @@ def decisions(path) -> list:
     return [w["decision"] for w in analyze_mcap(path, None, figures=False, summary=False)["windows"]]
 
 
-def _members(case: str, ks, windows: int):
-    """Bags (paths in a temporary folder, each deleted after use) of trajectories of ``case`` with the stator
-    offset changed by PERTURBATION x k for k in ``ks``."""
-    base = _config(case).rub.offset_y_m
+def _members(case: str, ks, windows: int, changes: dict | None = None):
+    """Bags (paths in a temporary folder, each deleted after use) of trajectories of ``case`` (with
+    ``changes`` on the preset) with the stator offset changed by PERTURBATION x k for k in ``ks``."""
+    base = _config(case, changes).rub.offset_y_m
     with tempfile.TemporaryDirectory() as tmp:
         for k in ks:
             p = Path(tmp) / f"member{k}.mcap"
-            make_bag(case, p, windows=windows, changes={"rub.offset_y_m": base * (1.0 + PERTURBATION * k)})
+            make_bag(case, p, windows=windows,
+                     changes={**(changes or {}), "rub.offset_y_m": base * (1.0 + PERTURBATION * k)})
             yield k, p
             p.unlink()
 
 
-def ensemble_bounds(case: str, *, members: int = ENSEMBLE, windows: int = WINDOWS, log=print) -> dict:
-    """Statistics bounds of ``case`` from ``members`` trajectories (k = 1 .. members): mean, standard
-    deviation, lo/hi = mean -+ SIGMAS std; and the decisions' bound (see the module notes)."""
+def ensemble_bounds(case: str, *, members: int = ENSEMBLE, windows: int = WINDOWS, changes: dict | None = None,
+                    log=print) -> dict:
+    """Statistics bounds of ``case`` (with ``changes``) from ``members`` trajectories (k = 1 .. members):
+    mean, standard deviation, lo/hi = mean -+ SIGMAS std; and the decisions' bound (see the module notes)."""
     stats, hits = [], []
-    for k, p in _members(case, range(1, members + 1), windows):
+    for k, p in _members(case, range(1, members + 1), windows, changes):
         stats.append(statistics(read_bag(p)))
         d = decisions(p)
         hits.append(sum(x == case for x in d))
@@ -247,9 +249,9 @@ def ensemble_bounds(case: str, *, members: int = ENSEMBLE, windows: int = WINDOW
                           "min_case_fraction": max(0.0, bound)}}
 
 
-def ensemble_decisions(case: str, ks, *, windows: int = WINDOWS) -> list:
+def ensemble_decisions(case: str, ks, *, windows: int = WINDOWS, changes: dict | None = None) -> list:
     """The monitor's decisions (one list per member) of the trajectories k in ``ks``."""
-    return [decisions(p) for _, p in _members(case, ks, windows)]
+    return [decisions(p) for _, p in _members(case, ks, windows, changes)]
 
 
 def compare(entry: dict, old, new) -> list[str]:
@@ -302,9 +304,10 @@ def compare_decisions(entry: dict, pooled: list) -> list[str]:
     return bad
 
 
-def across_machines(case: str, path, *, log=print) -> dict:
-    """The manifest's ``across_machines`` entry of one bag: its period, and for a case that is not periodic
-    the ensemble's statistics bounds."""
+def across_machines(case: str, path, *, members: int = ENSEMBLE, windows: int = WINDOWS,
+                    changes: dict | None = None, log=print) -> dict:
+    """The manifest's ``across_machines`` entry of one bag (of ``case`` with ``changes``): its period, and
+    for a case that is not periodic the ensemble's statistics bounds."""
     bag = read_bag(path)
     p = bag_period(bag)
     out = {"period": p}
@@ -312,8 +315,8 @@ def across_machines(case: str, path, *, log=print) -> dict:
         out["tolerance_relative_to_peak_to_peak"] = PERIODIC_TOL
     else:
         if log:
-            log(f"{case}: not periodic; ensemble of {ENSEMBLE} for the statistics bounds")
-        out.update(ensemble_bounds(case, log=log))
+            log(f"{case}: not periodic; ensemble of {members} for the statistics bounds")
+        out.update(ensemble_bounds(case, members=members, windows=windows, changes=changes, log=log))
         out["statistics_of_this_bag"] = statistics(bag)
     return out
 

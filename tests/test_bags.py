@@ -86,19 +86,15 @@ def analyses():
 
 @pytest.mark.parametrize("case", CASES)
 def test_offline_analysis_gives_the_case_in_every_window(case, analyses):
-    """The periodic cases: the case in every window. crack_rub is not periodic at the preset, so which of its
-    windows show enough contact to read crack_rub on their own depends on the trajectory: every window must
-    show the crack (crack or crack_rub) and the held decision crack_rub at least once; the share of crack_rub
-    windows is a statistic of an ensemble (test_crack_rub_decisions_over_an_ensemble)."""
+    """Every paper case is periodic at the preset (the manifest's period > 0), so every window reads it on
+    any machine: the held decision and the window's own."""
     rep = analyses[case]
     decisions = [w["decision"] for w in rep["windows"]]
-    print(f"{case}: per-window decisions {decisions}; window alone "
-          f"{[w['window_decision'] for w in rep['windows']]}")
+    own = [w["window_decision"] for w in rep["windows"]]
+    print(f"{case}: per-window decisions {decisions}; window alone {own}")
     assert rep["n_windows"] == 12 and rep["n_discarded"] == 0 and rep["events"] == {}
-    if _entry(case)["across_machines"]["period"] > 0:
-        assert decisions == [case] * 12, f"{case}: expected {case} in all 12 windows (bags/README.md), got {decisions}"
-    else:
-        assert set(decisions) <= {"crack", "crack_rub"} and "crack_rub" in decisions, decisions
+    assert _entry(case)["across_machines"]["period"] > 0
+    assert decisions == own == [case] * 12, f"{case}: expected {case} in all 12 windows (bags/README.md)"
 
 
 def test_bags_readable_with_rosbags():
@@ -168,15 +164,12 @@ def _entry(case: str) -> dict:
 
 
 def test_the_manifest_says_what_holds_where():
-    """Periodic at the preset: healthy and crack (period 1), rub (period 2, the paper's); crack_rub is not
-    periodic and carries the ensemble's statistics bounds instead of a tolerance."""
+    """Periodic at the preset: healthy and crack (period 1), rub (period 2) and crack_rub (period 1), as in
+    the paper; each carries the tolerance relative to the peak-to-peak, and the machine that made it."""
     periods = {c: _entry(c)["across_machines"]["period"] for c in CASES}
-    assert periods == {"healthy": 1, "crack": 1, "rub": 2, "crack_rub": 0}
-    cr = _entry("crack_rub")["across_machines"]
-    assert cr["members"] >= 16 and cr["perturbation"] == 1e-9 and set(cr["statistics"]) == set(_make_bags().STATISTICS)
-    for name, b in cr["statistics"].items():         # the committed bag is one of the ensemble's trajectories
-        assert b["lo"] <= cr["statistics_of_this_bag"][name] <= b["hi"], name
-    assert 0.5 <= cr["decisions"]["min_case_fraction"] < cr["decisions"]["case_fraction"] <= 1.0
+    assert periods == {"healthy": 1, "crack": 1, "rub": 2, "crack_rub": 1}
+    for c in CASES:
+        assert _entry(c)["across_machines"]["tolerance_relative_to_peak_to_peak"] == _make_bags().PERIODIC_TOL
     assert {"arch", "blas"} <= set(MANIFEST["machine"]) and MANIFEST["machine"]["blas"]
 
 
@@ -196,29 +189,45 @@ def test_regenerating_reproduces_the_bag(tmp_path, case):
         assert summary["sha256"] == _entry(case)["sha256"]
 
 
-def test_crack_rub_decisions_over_an_ensemble():
-    """Eight more crack_rub trajectories (stator offset changed in the 9th digit): every window a fault, and
-    the share called crack_rub within the generating ensemble's bound."""
-    mb = _make_bags()
-    entry = _entry("crack_rub")
-    n = entry["across_machines"]["decisions"]["test_members"]
-    pooled = mb.ensemble_decisions("crack_rub", range(1001, 1001 + n))
-    print("crack_rub ensemble:", [sum(x == "crack_rub" for x in d) for d in pooled])
-    assert len(pooled) == n and mb.compare_decisions(entry, pooled) == []
-
-
 def test_the_checks_catch_a_changed_model(tmp_path):
     """The cross-machine checks are not vacuous: an unbalance 1e-4 larger moves the periodic rub case by far
-    more than 1e-6 of its peak-to-peak; a shallower crack (a/D 0.25) moves crack_rub's statistics outside
-    the ensemble's bounds; a crack_rub bag read as the decisions of a healthy rotor fails the share."""
+    more than 1e-6 of its peak-to-peak; so does a shallower crack (a/D 0.25) the periodic crack_rub."""
     mb = _make_bags()
-    rub = tmp_path / "rub.mcap"
-    mb.make_bag("rub", rub, changes={"unbalance.eccentricity_m": 1.0597e-05 * (1 + 1e-4)})
-    bad = mb.compare(_entry("rub"), _bag("rub"), rub)
-    assert bad and all("peak-to-peak" in b or "contact" in b for b in bad), bad
-    cr = tmp_path / "crack_rub.mcap"
-    mb.make_bag("crack_rub", cr, changes={"crack.depth_ratio": 0.25})
-    bad = mb.compare(_entry("crack_rub"), _bag("crack_rub"), cr)
-    assert any("outside the ensemble" in b for b in bad), bad
-    assert mb.compare_decisions(_entry("crack_rub"), [["crack"] * 12] * 8)
-    assert mb.compare_decisions(_entry("crack_rub"), [["crack_rub"] * 11 + ["healthy"]])
+    for case, changes in (("rub", {"unbalance.eccentricity_m": 1.0597e-05 * (1 + 1e-4)}),
+                          ("crack_rub", {"crack.depth_ratio": 0.25})):
+        p = tmp_path / f"{case}.mcap"
+        mb.make_bag(case, p, changes=changes)
+        bad = mb.compare(_entry(case), _bag(case), p)
+        assert bad and all("peak-to-peak" in b or "contact" in b or "period" in b for b in bad), bad
+
+
+#: the lightly damped preset's fields (rotor_sim_node.model.config): crack_rub is not periodic there
+LIGHT = {"damping.ratio": 0.0035, "rub.offset_y_m": 6.1e-7}
+
+
+def test_a_case_that_is_not_periodic_is_compared_by_the_statistics_of_an_ensemble(tmp_path):
+    """crack_rub of the lightly damped preset is not periodic: its bag gets period 0 and statistics bounds
+    from an ensemble (stator offset changed in the 9th digit); another trajectory of the same motion
+    (k = 1001) passes the comparison though its samples differ completely, a shallower crack (a/D 0.25)
+    does not, and decisions of a healthy rotor fail the decisions' share."""
+    from rotor_sim_node.model.config import preset
+    light = preset("paper_light_damping", "crack_rub")
+    assert (light.damping.ratio, light.rub.offset_y_m) == (LIGHT["damping.ratio"], LIGHT["rub.offset_y_m"])
+    mb = _make_bags()
+    windows = 6
+    bag = tmp_path / "light.mcap"
+    entry = mb.make_bag("crack_rub", bag, windows=windows, changes=LIGHT)
+    entry["across_machines"] = mb.across_machines("crack_rub", bag, members=8, windows=windows, changes=LIGHT,
+                                                  log=None)
+    across = entry["across_machines"]
+    assert across["period"] == 0 and set(across["statistics"]) == set(mb.STATISTICS)
+    other = tmp_path / "other.mcap"
+    mb.make_bag("crack_rub", other, windows=windows,
+                changes={**LIGHT, "rub.offset_y_m": LIGHT["rub.offset_y_m"] * (1 + 1001 * mb.PERTURBATION)})
+    a, b = mb.read_bag(bag), mb.read_bag(other)
+    assert np.max(np.abs(a["lateral_y"] - b["lateral_y"])) > 0.1 * np.ptp(a["lateral_y"])   # another trajectory
+    assert mb.compare(entry, bag, other) == []
+    shallow = tmp_path / "shallow.mcap"
+    mb.make_bag("crack_rub", shallow, windows=windows, changes={**LIGHT, "crack.depth_ratio": 0.25})
+    assert any("outside the ensemble" in x for x in mb.compare(entry, bag, shallow))
+    assert mb.compare_decisions(entry, [["healthy"] * windows] * 8)

@@ -65,21 +65,18 @@ def test_paper_cases_are_classified_correctly(paper_windows, case):
         assert f["tors_tn_source"] == "estimated" and d.mode == "full" and d.note == ""
 
 
-@pytest.mark.xfail(strict=True, reason="known, reported in docs/detector.md (design cases): with the period-2 "
-                   "preset (lateral damping 0.35 %, stator 0.61 um up) the noise-free paper rub case read "
-                   "without its torsional channel scores crack too (crack_rub); with noise (40-20 dB) and with torsion it is rub. A design case: "
-                   "not tuned on")
 def test_the_paper_rub_case_without_torsion_is_rub(paper_windows):
+    """A design case (not tuned on): the noise-free paper rub read without its torsional channel is rub from
+    the lateral rules alone (with the lightly damped preset's rub, 1/2X 10.7 %, it scored crack too)."""
     y, z, _t, fs, f_rot, ang = paper_windows["rub"]
     assert classify_window(window_features(y, z, None, fs, f_rot, shaft_angle_deg=ang)).decision == "rub"
 
 
 def test_paper_features_tell_the_faults_apart(paper_windows):
     f = {c: _features(w) for c, w in paper_windows.items()}
-    # the crack whirls at 2X (elliptic, forward); rub harmonics are straight lines. With the period-2
-    # preset (lateral zeta 0.35 %) crack_rub rubs 11 % of this window, not periodically, and
-    # the contact's straight-line 2X flattens the crack's 2X ellipse: minor axis 0.14 x 1X (the same
-    # from a plain FFT of y + iz), against 0.50 for the crack alone and 0.002 for the rub alone
+    # the crack whirls at 2X (elliptic, forward); rub harmonics are straight lines. crack_rub rubs over a
+    # long arc of every revolution, and the contact's straight-line 2X flattens the crack's 2X ellipse,
+    # which still whirls far more than the rub alone's
     assert f["crack"]["lat_2x_whirl"] > 0.2 and f["crack_rub"]["lat_2x_whirl"] > 0.1
     assert f["crack_rub"]["lat_2x_whirl"] > 20 * f["rub"]["lat_2x_whirl"]
     assert f["rub"]["lat_2x_whirl"] < 0.01 and f["healthy"]["lat_2x_whirl"] < 1e-6
@@ -166,7 +163,11 @@ def test_healthy_rotor_with_noise_is_healthy():
 
 
 def test_features_are_scale_free(paper_windows):
+    """Scaling every channel (with its measurement noise, 40 dB: the noise floor the ratio features use is
+    then the sensor's, not the round-off of a noise-free periodic signal) leaves every feature as it is."""
     y, z, t, fs, f_rot, ang = paper_windows["crack_rub"]
+    rng = np.random.default_rng(7)
+    y, z, t = (x + 0.01 * np.std(x) * rng.standard_normal(x.size) for x in (y, z, t))
     a = window_features(y, z, t, fs, f_rot, shaft_angle_deg=ang)
     b = window_features(3 * y, 3 * z, 1e3 * t, fs, f_rot, shaft_angle_deg=ang)
     for k in FEATURE_KEYS:

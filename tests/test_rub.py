@@ -156,7 +156,9 @@ def test_torsional_ring_is_excited_by_the_contacts_and_modulated_by_half_x(rub_f
     """Rub is the only torsional excitation: the torsional mode rings, excited by the contacts.
 
     Envelope of the torsional signal band-passed around the torsional natural frequency f_t
-    (+-35 Hz; the zero-phase filter smears the envelope by about 20 degrees). The motion is
+    (+-35 Hz; the zero-phase filter smears the envelope both ways: an impulse's envelope is still 86 %
+    of its peak 20 samples before it, 19 % 60 samples before, so a decay is read up to 60 samples
+    before the next contact). The motion is
     period-2, so the envelope repeats after two revolutions but not after one (the ring is
     modulated by 1/2X; f_t = 6.51X sits on the half order 6.5X). In every pair of revolutions
     the contact group raises it (peak soon after the last contact); between contacts it decays,
@@ -186,7 +188,7 @@ def test_torsional_ring_is_excited_by_the_contacts_and_modulated_by_half_x(rub_f
         for rev in (pair, pair + 1):
             idx = np.nonzero(c[rev * 360:(rev + 1) * 360])[0] + rev * 360
             nxt = np.nonzero(c[(rev + 1) * 360:(rev + 2) * 360])[0][0] + (rev + 1) * 360
-            seg = env[idx[-1]:nxt - 20]
+            seg = env[idx[-1]:nxt - 60]
             k = int(np.argmax(seg))
             rises.append(k < 60 and seg[k] > 1.1 * env[idx[0]:idx[-1]].min())
             tail = seg[k:]

@@ -16,9 +16,10 @@ The mapped fields are always set explicitly (``BASE``), so a map does not depend
 on the preset it is used to choose; a map that varies ``damping.ratio`` applies it
 to the torsional motion too unless it sets ``damping.torsional_ratio`` (the lateral
 rub motion does not depend on the latter). Maps run the reduced model;
-``preset_numerics`` re-runs the preset with the full order, at 2x and 4x the step
-count, with other mode counts and from rest. ``--cases`` prints the four paper
-cases at the preset, ``--basin`` which attractor scaled starts reach. The crack_rub maps of
+``preset_numerics`` (``light_numerics``: the same for ``paper_light_damping``) re-runs
+the preset with the full order, at 2x and 4x the step count, with other mode counts and
+from rest. ``--cases`` prints the four paper cases at a preset (``--preset``),
+``--basin`` which attractor scaled starts reach. The crack_rub maps of
 :mod:`rotor_hht.studies.crack_rub_regime` are maps of this study too (``all_maps``).
 docs/rub_regime.md shows and explains the results.
 """
@@ -349,14 +350,14 @@ def run_map(name: str, out_dir, workers: int | None = 2, progress: bool = True) 
     return [r for r in load_map(path) if _key(r["point"]) in want]
 
 
-def paper_cases_report(revolutions: int = 16, model: str = "full") -> str:
-    """The four paper cases at the preset (its warm-up): period, orders, contact; one line each."""
+def paper_cases_report(revolutions: int = 16, model: str = "full", name: str = "paper") -> str:
+    """The four paper cases at the preset ``name`` (its warm-up): period, orders, contact; one line each."""
     from rotor_hht.studies.rub_waveform import contact_spans, order_amplitudes, period
     from rotor_sim_node.model.config import CASES, preset
     from rotor_sim_node.model.simulate import run
     lines = []
     for case in CASES:
-        res = run(preset("paper", case), revolutions, model=model)
+        res = run(preset(name, case), revolutions, model=model)
         o, a = order_amplitudes(res.lateral_y_m)
         ot, at = order_amplitudes(res.torsional_rad)
 
@@ -373,15 +374,15 @@ def paper_cases_report(revolutions: int = 16, model: str = "full") -> str:
     return "\n".join(lines)
 
 
-def statistics_report(case: str = "crack_rub", revolutions: int = 32) -> str:
+def statistics_report(case: str = "crack_rub", revolutions: int = 32, name: str = "paper") -> str:
     """Full order vs reduced model, statistically, for a case that is not periodic: trajectories
     separate whatever the model, so compare contact share and angles, RMS and order lines."""
     from rotor_hht.studies.rub_waveform import order_amplitudes
     from rotor_sim_node.model.config import preset
     from rotor_sim_node.model.simulate import run
-    lines = [f"{case}, {revolutions} revolutions after the preset's warm-up, full vs reduced:"]
+    lines = [f"{case} ({name}), {revolutions} revolutions after the preset's warm-up, full vs reduced:"]
     for model in ("full", "reduced"):
-        r = run(preset("paper", case), revolutions, model=model)
+        r = run(preset(name, case), revolutions, model=model)
         o, a = order_amplitudes(r.lateral_y_m)
         ang = np.flatnonzero(r.contact) % 360
         lo, hi = np.percentile(ang, [5, 95]) if len(ang) else (np.nan, np.nan)
@@ -433,6 +434,8 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", action="store_true",
                     help="also print the four paper cases at the preset (full order, 16 revolutions) and "
                          "crack_rub's full vs reduced statistics")
+    ap.add_argument("--preset", default="paper", help="the preset --cases reports (default paper; "
+                                                       "paper_light_damping: the island)")
     ap.add_argument("--basin", action="store_true",
                     help="also print which attractor the preset reaches from scaled starts (reduced model)")
     ap.add_argument("--every-figure", action="store_true",
@@ -462,11 +465,15 @@ def main(argv=None) -> int:
             for r in recs:
                 print("  " + format_point(r))
     if args.cases:
-        print(paper_cases_report())
-        print(statistics_report())
+        from rotor_sim_node.model.config import PRESETS
+        if args.preset not in PRESETS:
+            print(f"error: --preset: {args.preset!r} is not a preset; allowed: {', '.join(PRESETS)}", file=sys.stderr)
+            return 2
+        print(paper_cases_report(name=args.preset))
+        print(statistics_report(name=args.preset))
     if args.basin:
         print(basin_scan(workers=args.workers))
-        print(basin_scan(BUBBLE, workers=args.workers))
+        print(basin_scan(LIGHT, workers=args.workers))
     if args.figures:
         from rotor_hht.studies.crack_rub_regime import draw
         from rotor_hht.studies.rub_regime_figures import draw_all, preset_response

@@ -220,14 +220,15 @@ def preset_response(path, revolutions: int = 8) -> Path:
     ax[0, 0].set_ylabel("y - mean [um]")
     ax[0, 0].set_title("vertical disc response: n and n + 2 coincide, n + 1 differs (ticks: contact)", fontsize=8)
     ax[0, 0].legend(fontsize=7)
-    for a, sig, name in ((ax[0, 1], res.lateral_y_m, "vertical"), (ax[1, 0], res.torsional_rad, "torsional")):
+    for a, sig, name, unit in ((ax[0, 1], res.lateral_y_m, "vertical", "m"),
+                               (ax[1, 0], res.torsional_rad, "torsional", "rad")):
         o, amp = order_amplitudes(sig)
         sel = o <= 10
         a.semilogy(o[sel], amp[sel] + 1e-30, ".-", lw=0.6, ms=3)
         half = (np.abs((o * 2) % 2 - 1) < 1e-9) & sel
         a.semilogy(o[half], amp[half], "o", mfc="none", color="C3", ms=5, label="half orders")
         a.set_xlabel("order (X)")
-        a.set_ylabel("amplitude")
+        a.set_ylabel(f"amplitude [{unit}]")
         a.set_title(f"{name} order spectrum over {revolutions} revolutions", fontsize=8)
         a.legend(fontsize=7)
         a.grid(alpha=0.3)

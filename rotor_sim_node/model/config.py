@@ -308,8 +308,8 @@ class Integration:
 
     ``steps_per_degree``: integration steps per degree of shaft rotation (paper: 50).
     ``warmup_revolutions``: integrated and discarded before the first sample; 100 is
-    6.6 time constants 1/(zeta w_1) of the first bending mode at the default damping
-    (15 revolutions each at 14.64 Hz), so transients are down to 0.14 %.
+    62 time constants 1/(zeta w_1) of the first bending mode at the default damping
+    (1.6 revolutions each at 14.64 Hz), and 6.6 at the light preset's 0.35 % (0.14 % left).
     ``model``: "full" (all FE DOFs) or "reduced" (modal truncation plus static
     correction at the disc and the crack element; needs gamma = 1/2,
     beta = 1/4). ``n_modes``: complex mode pairs kept by the reduced model.
