@@ -1,11 +1,10 @@
 """Shared test helpers: a short simulated run of a paper case (reduced model), or the first revolutions of
 its reference recording in bags/.
 
-A case that is periodic at the preset (healthy, crack, rub) gives the same orbit on any machine, so a test
-may simulate it and assert on its decisions. crack_rub is not periodic: a last-bit difference (LAPACK
-picks its kernels by CPU) becomes another trajectory within a few revolutions, so a test that needs its
-signal and asserts decisions or features takes the recorded one (:func:`recorded_arrays`), the same samples
-everywhere."""
+Every paper case is periodic at the preset (healthy, crack and crack_rub period 1, rub period 2), so it
+gives the same orbit on any machine within a tolerance relative to the signal, and a test may simulate it
+and assert on its decisions. :func:`recorded_arrays` gives the recorded samples, the same bits everywhere,
+for tests that compare features to many digits."""
 from pathlib import Path
 
 BAGS = Path(__file__).resolve().parent.parent / "bags"

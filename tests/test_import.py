@@ -12,7 +12,7 @@ from msgs_util.importers import ImportError_, ImportSpec, keyphasor_angle, read_
 
 @pytest.fixture(scope="module")
 def original():
-    """Paper crack_rub as recorded in bags/ (not periodic: the same samples on any machine only as a
+    """Paper crack_rub as recorded in bags/ (the same bits on any machine as a
     recording), 3 windows at 30 dB, starting 10 samples before a revolution (the keyphasor's first pulse),
     and the monitor's decisions on it."""
     from _sim import recorded_arrays

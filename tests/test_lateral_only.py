@@ -17,8 +17,7 @@ NOTE = "torsional channel absent: lateral rules only"
 @pytest.fixture(scope="module")
 def rub():
     """The paper's rub case (periodic: period 2, the same orbit on any machine) at 30 dB: lateral-only it reads
-    rub in every window of the reference bag (bags/README.md). crack_rub is not periodic at the preset, so its
-    lateral-only decision of two given windows depends on the trajectory (docs/detector.md has its share)."""
+    rub in every window of the reference bag (bags/README.md)."""
     from _sim import simulate_arrays
 
     from rotor_hht.studies.space_cases import noisy_channels

@@ -39,7 +39,7 @@ T0_NS = 1_767_225_600 * 10**9
 
 @pytest.fixture(scope="module")
 def crack_rub():
-    """The recorded crack_rub (not periodic: a simulated one is another trajectory on another machine)."""
+    """The recorded crack_rub (the same bits on any machine)."""
     return recorded_arrays("crack_rub", REVS)
 
 

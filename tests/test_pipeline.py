@@ -23,7 +23,7 @@ def _sim(case: str, revolutions: int = REVS):
 
 @pytest.fixture(scope="module")
 def crack_rub():
-    """The recorded crack_rub (not periodic: a simulated one is another trajectory on another machine)."""
+    """The recorded crack_rub (the same bits on any machine)."""
     return recorded_arrays("crack_rub", REVS)
 
 

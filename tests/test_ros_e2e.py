@@ -1,8 +1,8 @@
 """End to end: rotor_sim_node -> hht_monitor_node in separate processes (private network namespaces).
 
 * 20 s of the crack + rub case at real_time_factor 1, recorded by the monitor: no sample lost
-  (the monitor's own sample-index accounting), every window decided, crack_rub in most (the case is
-  not periodic: statistics, not a decision sequence), STALE after the stream ends, the MCAP readable
+  (the monitor's own sample-index accounting), every window decided, crack_rub in every one (period-1 at the
+  preset: the same orbit on any machine), STALE after the stream ends, the MCAP readable
   with rosbags and equal to the offline pipeline's result.
 * The three other paper cases at real_time_factor 5.
 * ``rotor-hht run`` with the real monitor prints its decisions.
@@ -69,12 +69,8 @@ def recorded_faults(realtime, record_path):
 
 
 def test_real_time_crack_rub_diagnosed(realtime, recorded_faults):
-    """crack_rub is not periodic at the preset (docs/rub_regime.md): a last-bit difference anywhere (another
-    CPU's LAPACK kernels) gives another trajectory, so which windows read crack_rub and which crack alone is
-    not reproducible, and only statistics over the 73 windows are asserted. Over trajectories that differ in
-    the 9th digit of the stator offset, every window had a crack score above 0.5 and 82-93 % of them were
-    crack_rub on their own (the rest crack: little contact in that window); the held decision was crack_rub
-    in 94-100 % of the windows."""
+    """crack_rub is period-1 at the preset (docs/rub_regime.md), the same orbit on any machine: every one of
+    the 73 windows reads crack_rub, on its own and held."""
     f = recorded_faults
     n = _samples(20.0) // 1440
     # every window decided, in order, each over its own 1440 samples
@@ -83,11 +79,9 @@ def test_real_time_crack_rub_diagnosed(realtime, recorded_faults):
     assert [x["last_index"] for x in f] == [1440 * k + 1439 for k in range(n)]
     held = [x["fault"] for x in f]
     own = [x["window_decision"] for x in f]
-    # the crack is in (nearly) every window, the rub in most
-    assert sum(d in ("crack", "crack_rub") for d in own) >= 0.9 * n, own
-    assert sum(x["scores"]["crack"] > 0.5 for x in f) >= 0.9 * n, [x["scores"] for x in f]
-    assert own.count("crack_rub") > 0.5 * n, own
-    assert held.count("crack_rub") > 0.5 * n and sum(d in ("crack", "crack_rub") for d in held) >= 0.9 * n, held
+    assert own == ["crack_rub"] * n, own
+    assert held == ["crack_rub"] * n, held
+    assert all(x["scores"]["crack"] > 0.5 and x["scores"]["rub"] > 0.5 for x in f), [x["scores"] for x in f]
     # each decision with its level, and a confidence that says how clearly the window supports it
     assert all(x["level"] == _LEVELS[x["fault"]] for x in f)
     assert all(0.0 <= x["confidence"] <= 1.0 for x in f)

@@ -74,8 +74,8 @@ def rub_full():
 
 @pytest.fixture(scope="module")
 def crack_rub_full():
-    """crack_rub is not periodic at the preset: three trajectories (stator offset changed in the 9th digit),
-    whose pooled statistics are what any machine reproduces."""
+    """crack_rub at the preset (period-1): three trajectories with the stator offset changed in the 9th
+    digit, pooled as a motion that was not periodic would need (at the preset they coincide)."""
     cfg = preset("paper", "crack_rub")
     return [run(cfg.replace(**{"rub.offset_y_m": cfg.rub.offset_y_m * (1 + 1e-9 * k)}), 8, model="full")
             for k in range(3)]
@@ -133,12 +133,8 @@ def test_friction_power_is_never_positive_in_a_run():
 
 @pytest.mark.parametrize("case", ["rub", "crack_rub"])
 def test_step_halving_keeps_contact_onsets(case):
-    """rub is periodic (period-2): compared after the warm-up. crack_rub is not periodic at the preset
-    (docs/rub_regime.md), so trajectories separate over time whatever the step: compared over the
-    first four revolutions from the start, where the step error, not the chaos, decides."""
+    """rub (period-2) and crack_rub (period-1) are periodic at the preset: compared after the warm-up."""
     cfg = preset("paper", case)
-    if case == "crack_rub":
-        cfg = cfg.replace(**{"integration.warmup_revolutions": 0})
     a = run(cfg, 4, model="full")
     b = run(cfg.replace(**{"integration.steps_per_degree": 100}), 4, model="full")
     wa, wb = contact_windows(a.contact), contact_windows(b.contact)
