@@ -82,13 +82,15 @@ from msgs_util.topics import (  # noqa: F401
 from msgs_util.topics import FAULT_STATUS as STATUS_NAME  # noqa: F401
 from msgs_util.topics import STREAM_STATUS as STREAM_STATUS_NAME  # noqa: F401
 
+from .event_hold import event_dict, is_quiet_event
+
 __all__ = [
     "STATUS_NAME", "STREAM_STATUS_NAME", "DIAGNOSTICS_TOPIC", "FAULT_TOPIC", "HHS_TOPIC",
     "DIAGNOSTIC_ARRAY_TYPE", "STRING_TYPE", "IMAGE_TYPE", "OK", "WARN", "ERROR", "STALE", "LEVEL_NAMES",
-    "LEVEL_BYTES", "WINDOW_KEYS", "QUIET_EVENTS", "time_fields", "json_safe", "confidence", "fault_summary",
+    "LEVEL_BYTES", "WINDOW_KEYS", "time_fields", "json_safe", "confidence", "fault_summary",
     "fault_fields", "stale_fault_fields", "pipeline_counts", "window_status", "waiting_status", "stale_status", "stream_status",
     "diagnostic_array", "diagnostics_fields", "waiting_diagnostics_fields", "stale_diagnostics_fields",
-    "hhs_rgb", "hhs_image_fields", "to_ros", "event_text", "is_quiet_event",
+    "hhs_rgb", "hhs_image_fields", "to_ros", "event_text",
 ]
 
 
@@ -102,9 +104,6 @@ WINDOW_KEYS = ("decision", "window_decision", "mode", "note", "confidence", "sco
                "first_sample", "last_sample", "window_start_s", "window_end_s", "speed_hz", "sample_rate_hz",
                "torsional_hz", "processing_ms", "latency_ms")
 
-#: event kinds that do not make the input-stream status WARN (a monitor started mid-stream
-#: discards its first, incomplete window: expected, reported at the OK level)
-QUIET_EVENTS = ("incomplete",)
 
 
 # --------------------------------------------------------------------------- small helpers
@@ -184,16 +183,6 @@ def event_text(e) -> str:
     return f"{d.get('kind', '?')}{where}{count}{detail}"
 
 
-def _event_dict(e) -> dict:
-    return dict(e) if isinstance(e, Mapping) else e.as_dict()
-
-
-def is_quiet_event(e) -> bool:
-    """True for an event that does not make the input-stream status WARN (:data:`QUIET_EVENTS`)."""
-    e = _event_dict(e)
-    return e.get("kind") == "window_discarded" and any(f": {q}" in str(e.get("detail", "")) for q in QUIET_EVENTS)
-
-
 def pipeline_counts(pipeline, **extra) -> dict:
     """Counters of a :class:`~hht_monitor_node.pipeline.MonitorPipeline` (and ``extra``) as a flat dict.
 
@@ -252,7 +241,7 @@ def fault_summary(result, *, counts: Mapping | None = None, hardware_id: str | N
         "f_rot": result.f_rot,
         "processing_ms": round(result.processing_s * 1e3, 3),
         "features": result.features,
-        "events": [_event_dict(e) for e in result.events],
+        "events": [event_dict(e) for e in result.events],
         "hhs": _hhs_axes(result),
         "orders": getattr(result, "orders", {}),
         "zones": getattr(result, "zones", {}),
@@ -351,8 +340,8 @@ def stale_status(silent_s: float | None, *, hardware_id: str = "", counts: Mappi
 def stream_status(recent_events: Iterable = (), *, hardware_id: str = "", counts: Mapping | None = None,
                   stale: bool = False, max_listed: int = 8, node_name: str = MONITOR_NODE) -> dict:
     """The input-stream ``DiagnosticStatus``: WARN naming ``recent_events`` (PipelineEvents or dicts, e.g.
-    those of the last few seconds), OK without any (or with only :data:`QUIET_EVENTS`), STALE if ``stale``."""
-    evs = [_event_dict(e) for e in recent_events]
+    those of the last few seconds), OK without any (or with only :data:`~hht_monitor_node.event_hold.QUIET_EVENTS`), STALE if ``stale``."""
+    evs = [event_dict(e) for e in recent_events]
     loud = [e for e in evs if not is_quiet_event(e)]
     kinds: dict[str, int] = {}
     for e in loud:

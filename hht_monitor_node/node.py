@@ -68,6 +68,7 @@ from std_msgs.msg import Float64MultiArray, String
 
 from hht_monitor_node import messages as M
 from hht_monitor_node import params as P
+from hht_monitor_node.event_hold import EventHold, is_quiet_event, loud
 from hht_monitor_node.params import ParamSpec, detector_config_from, param_specs, params_yaml  # noqa: F401
 from hht_monitor_node.pipeline import MonitorPipeline
 from hht_monitor_node.zones import limits_from_params, zone_status
@@ -174,8 +175,8 @@ class HhtMonitorNode(Node):
         self.n_malformed = 0
         self.latencies = deque(maxlen=1000)        # s, chunk source timestamp -> diagnostics
         self.busy_s = 0.0                          # wall time spent in the chunk callback
-        self._recent: deque = deque(maxlen=256)    # (monotonic, event dict)
-        self._seen_events = 0
+        #: the input-stream status' events, held event_hold_s of wall time (steady clock)
+        self.held_events = EventHold(self.pipe, self.event_hold_s)
         self._last_result = None
         self._last_rx: float | None = None
         self._t_start = time.monotonic()
@@ -233,8 +234,9 @@ class HhtMonitorNode(Node):
                                                              if k in P.DETECTOR))
         if "rotor_id" in changes:
             self.hardware_id = str(changes["rotor_id"]) or topics.default_rotor_id(self.get_namespace())
-        for name, attr, conv in ( ("stale_timeout_s", "stale_timeout_s", float),
-                                 ("event_hold_s", "event_hold_s", float), ("publish_image", "publish_image", bool),
+        if "event_hold_s" in changes:
+            self.held_events.hold = self.event_hold_s = float(changes["event_hold_s"])
+        for name, attr, conv in (("stale_timeout_s", "stale_timeout_s", float), ("publish_image", "publish_image", bool),
                                  ("image_colormap", "colormap", str), ("image_dynamic_range_db", "db_range", float),
                                  ("hhs_figure_period_s", "figure_period_s", float)):
             if name in changes:
@@ -260,8 +262,10 @@ class HhtMonitorNode(Node):
             chunk = chunk_from_cdr(data)
         except Exception as exc:  # noqa: BLE001 - any undecodable message is reported, never raised
             self.n_malformed += 1
-            self._add_event({"kind": "malformed", "first_index": None, "count": 0,
-                             "detail": f"not a valid chunk ({len(data)} bytes): {str(exc)[:300]}", "window": None})
+            e = {"kind": "malformed", "first_index": None, "count": 0,
+                 "detail": f"not a valid chunk ({len(data)} bytes): {str(exc)[:300]}", "window": None}
+            self.held_events.add(time.monotonic(), e)
+            self._warn([e])
             self._publish_state()
             self.busy_s += time.perf_counter() - t0
             return
@@ -273,31 +277,19 @@ class HhtMonitorNode(Node):
             self._publish_state()
         self.busy_s += time.perf_counter() - t0
 
-    def _add_event(self, e: dict) -> None:
-        self._recent.append((time.monotonic(), e))
-        if not M.is_quiet_event(e):
-            self.get_logger().warning(f"input: {M.event_text(e)}", throttle_duration_sec=1.0)
+    def _warn(self, events) -> bool:
+        """Log the events that make the input-stream status WARN; True if there is one."""
+        for e in events:
+            if not is_quiet_event(e):
+                self.get_logger().warning(f"input: {M.event_text(e)}", throttle_duration_sec=1.0)
+        return loud(events)
 
     def _collect_events(self) -> bool:
-        """Move the pipeline's new events into the recent list; True if any makes the stream status WARN."""
-        total = int(sum(self.pipe.event_counts.values()))
-        new = total - self._seen_events
-        self._seen_events = total
-        if new <= 0:
-            return False
-        evs = list(self.pipe.events)[-new:] if new <= len(self.pipe.events) else list(self.pipe.events)
-        loud = False
-        for e in evs:
-            d = e.as_dict()
-            self._add_event(d)
-            loud = loud or not M.is_quiet_event(d)
-        return loud
+        """Hold the pipeline's new events; True if any makes the stream status WARN."""
+        return self._warn(self.held_events.take_new(self.pipe, time.monotonic()))
 
     def _recent_events(self) -> list:
-        horizon = time.monotonic() - self.event_hold_s
-        while self._recent and self._recent[0][0] < horizon:
-            self._recent.popleft()
-        return [e for _, e in self._recent]
+        return self.held_events.held(time.monotonic())
 
     def counts(self) -> dict:
         lat = sorted(self.latencies)

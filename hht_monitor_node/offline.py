@@ -1,34 +1,25 @@
-"""Offline analysis of an MCAP recording with the live monitor's pipeline, without ROS.
+"""The replay of an MCAP recording through the live monitor's pipeline, without ROS.
 
-    rep = analyze_mcap("bags/paper_crack.mcap", "out/crack")      # dict, JSON-ready
-    run = run_mcap("bags/paper_crack.mcap")                       # OfflineRun: results, log times, pipeline
+    run = run_mcap("bags/paper_crack.mcap")       # OfflineRun: results, log times, outputs, pipeline
 
 What ``hht_monitor_node`` does with each message it receives, done to each recorded
 ``/rotor/vibration`` message in file order: decode it (:func:`msgs_util.cdr.chunk_from_cdr`;
-a message that is not a valid chunk is reported ``malformed`` and skipped) and feed it to a
+a message that is not a valid chunk is reported ``malformed`` and skipped), feed it to a
 :class:`~hht_monitor_node.pipeline.MonitorPipeline` built with the node's default
 parameters (:data:`NODE_DEFAULTS`: four revolutions a window, the torsional natural
-frequency estimated per window). So the decisions are those the live node takes on the
+frequency estimated per window), hold its anomalies for the input-stream status
+(:class:`~hht_monitor_node.event_hold.EventHold`, in recording time) and note what the node
+would publish (:class:`Output`). So the decisions are those the live node takes on the
 same messages (``tests/test_replay_identity.py`` checks it against the node itself).
-
-:func:`analyze_mcap` adds, per analysed window, the per-channel HHT summary of
-:func:`hht_monitor_node.analysis.window_summary` (mean IF and energy share of each IMF,
-FFT orders), the four-panel figures, and a results MCAP ``<name>.results.mcap`` holding
-what the node publishes, built by the node's own :mod:`hht_monitor_node.messages`:
-``/hht_monitor/fault`` (``std_msgs/msg/String``, the window's JSON with scores, evidence
-and features), ``/diagnostics`` (``diagnostic_msgs/msg/DiagnosticArray``: statuses
-``hht_monitor: rotor fault`` and ``hht_monitor: input stream``) and ``/hht_monitor/hhs``
-(``sensor_msgs/msg/Image``, rgb8 HHS). Each is logged at the ``log_time`` of the vibration
-message that caused it. Not reproduced offline: the node's wall-clock outputs (the periodic
+:func:`hht_monitor_node.analyze_mcap.analyze_mcap` builds the report, figures and results
+MCAP from it. Not reproduced offline: the node's wall-clock outputs (the periodic
 diagnostics every ``diagnostics_period_s``, STALE, latency).
 
 A recording cut by a crash (``kill -9``) is read up to its last complete MCAP chunk
-(:func:`msgs_util.mcap_read.read_raw`); the report says so (``truncated``,
-``stop_reason``) and how many samples of an unfinished last window were not analysed.
+(:func:`msgs_util.mcap_read.read_raw`); the run says so (``truncated``).
 """
 from __future__ import annotations
 
-import hashlib
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -42,6 +33,9 @@ from msgs_util.mcap_read import ScanInfo, read_raw, single_topic
 from msgs_util.mcap_write import McapError
 from msgs_util.topics import MSG_TYPE, VIBRATION_TOPIC
 
+from .event_hold import EventHold, loud
+from .feature_pool import MAX_PENDING_BYTES, FeaturePool
+from .features import compute_features
 from .pipeline import MonitorPipeline, WindowResult
 from .recordings import ANALYSIS_NAMES
 
@@ -169,61 +163,6 @@ def _check_workers(workers) -> int:
     return int(workers)
 
 
-#: windows cut ahead of the sequential pass, per worker (bounds the memory of a long recording)
-_AHEAD_PER_WORKER = 4
-#: bytes of read messages held before the sequential pass catches up, whatever the windows
-_MAX_PENDING_BYTES = 32 << 20
-
-
-class _Cut(ValueError):
-    """Raised by the window cutter's features_fn: the window is recorded, not computed."""
-
-
-def _inputs_digest(args: tuple, kwargs: dict) -> bytes:
-    """Digest of every input of one compute_features call: the arrays' dtype, shape and bytes and
-    the other arguments' repr (exact for floats, the frozen configs and the HHT options)."""
-    h = hashlib.blake2b(digest_size=20)
-    arrays = (*args[:3], kwargs.get("shaft_angle_deg"))
-    for a in arrays:
-        if a is None:
-            h.update(b"None;")
-            continue
-        a = np.asarray(a)
-        h.update(f"{a.dtype.str}{a.shape};".encode())
-        h.update(np.ascontiguousarray(a).data)
-    rest = sorted((k, v) for k, v in kwargs.items() if k != "shaft_angle_deg")
-    h.update(repr((args[3:], rest)).encode())
-    return h.digest()
-
-
-def _pack_inputs(args: tuple, kwargs: dict) -> tuple:
-    """The window's inputs for a worker: the three channels as one (n, 3) C-contiguous array, as
-    the pipeline holds them (so the worker sees the same memory layout: strided column views)."""
-    present = tuple(a is not None for a in args[:3])
-    sig = np.stack([np.asarray(a) for a in args[:3] if a is not None], axis=1)
-    return sig, present, args[3:], kwargs
-
-
-def _window_features(sig, present: tuple, args: tuple, kwargs: dict):
-    """Worker: compute_features of one window; ``(ok, result or the ValueError, seconds)``; of the
-    HHTs only ``lateral_y`` is returned (the pipeline uses its spectrum)."""
-    from .features import compute_features
-    t = time.perf_counter()
-    try:
-        cols = iter(range(sig.shape[1]))
-        chans = [sig[:, next(cols)] if p else None for p in present]
-        feats, hhts = compute_features(*chans, *args, **kwargs)
-    except ValueError as exc:
-        return False, exc, time.perf_counter() - t
-    return True, (feats, {"lateral_y": hhts["lateral_y"]}), time.perf_counter() - t
-
-
-def _pool_context():
-    import multiprocessing as mp
-    methods = mp.get_all_start_methods()
-    return mp.get_context("fork" if "fork" in methods else "spawn")
-
-
 def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | None = None,
              keep_samples: bool = False, revolutions: int = 4, torsional_hz: float | None = None,
              detector_config=None, max_windows: int | None = None, event_hold_s: float = 5.0,
@@ -244,8 +183,8 @@ def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | 
     each to a pool of N processes, a bounded number ahead; the real pipeline then takes every
     message exactly as with ``workers=1`` and its ``features_fn`` returns the precomputed
     result whose inputs (bytes of every array, every other argument) are identical to the ones
-    it is called with, or computes it itself. So every result, event, counter and output is the
-    serial path's (tests/test_offline_parallel.py); ``processing_s`` is then the worker's
+    it is called with, or computes it itself (:mod:`hht_monitor_node.feature_pool`). So every
+    result, event, counter and output is the serial path's (tests/test_offline_parallel.py); ``processing_s`` is then the worker's
     ``compute_features`` time plus the rest of the window's work here. Serial anyway with
     ``max_windows`` (reading stops at the same message) or a pipeline with its own ``features_fn``.
     """
@@ -253,22 +192,55 @@ def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | 
     pipe = pipeline if pipeline is not None else MonitorPipeline(
         detector_config, revolutions=revolutions, torsional_hz=torsional_hz, **pipeline_options)
     run = OfflineRun(path=str(path), pipeline=pipe, info=ScanInfo(str(path)))
-    buf = _SampleBuffer(keep_samples=int(3 * 360 * pipe.revolutions * 1.5)) if keep_samples else None
-    from .features import compute_features
-    from .messages import is_quiet_event
-    recent: list = []              # (log_ns, event dict), as the node's _recent (in recording time)
-    seen = int(sum(pipe.event_counts.values()))
-    last = None
-    hold_ns = int(event_hold_s * 1e9)
+    replay = _Replay(run, keep_samples=keep_samples, event_hold_s=event_hold_s, max_windows=max_windows)
+    if workers > 1 and max_windows is None and pipe.features_fn is compute_features:
+        _replay_parallel(path, topic, replay, workers)
+    else:
+        _replay_serial(path, topic, replay)
+    if run.messages == 0:
+        have = ", ".join(sorted(run.info.channels)) or "no topics"
+        raise McapError(f"{run.info.path}: no messages on topic {topic!r}; the file has: {have}")
+    return run
 
-    def recent_events(now_ns):
-        while recent and recent[0][0] < now_ns - hold_ns:
-            recent.pop(0)
-        return [e for _, e in recent]
 
-    def handle(log_ns, item, n_bytes) -> bool:
+class _Split:
+    """Wall time split lap by lap into reading (and decoding) the file and the pipeline's work."""
+
+    def __init__(self):
+        self.read_s = self.pipeline_s = 0.0
+        self._t = time.perf_counter()
+
+    def read(self) -> None:
+        """A lap of reading ends."""
+        t = time.perf_counter()
+        self.read_s, self._t = self.read_s + (t - self._t), t
+
+    def fed(self) -> None:
+        """A lap of the pipeline's work ends."""
+        t = time.perf_counter()
+        self.pipeline_s, self._t = self.pipeline_s + (t - self._t), t
+
+
+class _Replay:
+    """What the node does with each message it receives, in recording time: the pipeline, the held
+    events (:class:`~hht_monitor_node.event_hold.EventHold`, released ``event_hold_s`` of log time
+    later) and the outputs it would publish, into ``run``."""
+
+    def __init__(self, run: OfflineRun, *, keep_samples: bool, event_hold_s: float, max_windows: int | None):
+        self.run, self.pipe = run, run.pipeline
+        self.buf = _SampleBuffer(keep_samples=int(3 * 360 * self.pipe.revolutions * 1.5)) if keep_samples else None
+        self.hold = EventHold(self.pipe, int(event_hold_s * 1e9))
+        self.max_windows = max_windows
+        self.last: WindowResult | None = None
+        self.worker_s: dict = {}           # id(features) -> the worker's compute time, for processing_s
+
+    def _output(self, log_ns: int, result: WindowResult | None) -> None:
+        self.run.outputs.append(Output(log_ns, result, self.run.counts(), self.hold.held(log_ns),
+                                       None if result is not None else self.last))
+
+    def handle(self, log_ns: int, item, n_bytes: int) -> bool:
         """One message through the pipeline, as the node; True when ``max_windows`` is reached."""
-        nonlocal seen, last
+        run = self.run
         run.messages += 1
         run.first_log_ns = log_ns if run.first_log_ns is None else run.first_log_ns
         run.last_log_ns = log_ns
@@ -276,134 +248,76 @@ def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | 
             e = {"kind": "malformed", "first_index": None, "count": 0,
                  "detail": f"not a valid chunk ({n_bytes} bytes): {str(item)[:300]}", "window": None}
             run.malformed.append(e)
-            recent.append((log_ns, e))
-            run.outputs.append(Output(log_ns, None, run.counts(), recent_events(log_ns), last))
+            self.hold.add(log_ns, e)
+            self._output(log_ns, None)
             return False
-        if buf is not None:
-            buf.add(item)
-        results = pipe.feed(item)
-        if worker_s:
+        if self.buf is not None:
+            self.buf.add(item)
+        results = self.pipe.feed(item)
+        if self.worker_s:
             for r in results:
-                r.processing_s += worker_s.pop(id(r.features), 0.0)
-            worker_s.clear()
-        total = int(sum(pipe.event_counts.values()))
-        new, seen = total - seen, total
-        loud = False
-        if new > 0:
-            evs = list(pipe.events)[-new:] if new <= len(pipe.events) else list(pipe.events)
-            for e in evs:
-                d = e.as_dict()
-                recent.append((log_ns, d))
-                loud = loud or not is_quiet_event(d)
+                r.processing_s += self.worker_s.pop(id(r.features), 0.0)
+            self.worker_s.clear()
+        noisy = loud(self.hold.take_new(self.pipe, log_ns))
         for r in results:
             run.results.append(r)
             run.log_times.append(int(log_ns))
-            run.outputs.append(Output(int(log_ns), r, run.counts(), recent_events(log_ns)))
-            last = r
-            if buf is not None:
-                run.samples.append(buf.window(r.first_index, r.last_index, pipe.channels))
-        if loud and not results:
-            run.outputs.append(Output(int(log_ns), None, run.counts(), recent_events(log_ns), last))
-        return max_windows is not None and len(run.results) >= max_windows
+            self._output(int(log_ns), r)
+            self.last = r
+            if self.buf is not None:
+                run.samples.append(self.buf.window(r.first_index, r.last_index, self.pipe.channels))
+        if noisy and not results:
+            self._output(int(log_ns), None)
+        return self.max_windows is not None and len(run.results) >= self.max_windows
 
-    worker_s: dict = {}            # id(features) -> the worker's compute time, for processing_s
-    parallel = workers > 1 and max_windows is None and pipe.features_fn is compute_features
-    t_dec = t_pipe = 0.0
-    t = time.perf_counter()
-    if not parallel:
+
+def _replay_serial(path, topic: str, replay: _Replay) -> None:
+    """Every message through the pipeline in this process, one after the other."""
+    split = _Split()
+    for log_ns, item, raw in iter_vibration(path, topic, replay.run.info):
+        split.read()
+        stop = replay.handle(log_ns, item, len(raw.data))
+        split.fed()
+        if stop:
+            break
+    split.read()
+    replay.run.decode_s, replay.run.pipeline_s = split.read_s, split.pipeline_s
+
+
+def _replay_parallel(path, topic: str, replay: _Replay, workers: int) -> None:
+    """The windows cut ahead as the file is read, their features computed by a :class:`FeaturePool`;
+    the messages held back until the pipeline may take them (it falls at most ``ahead`` windows and
+    :data:`~hht_monitor_node.feature_pool.MAX_PENDING_BYTES` of messages behind the cutter)."""
+    run, pipe = replay.run, replay.pipe
+    pool = FeaturePool(pipe, workers, replay.worker_s)
+    run.workers = workers
+    pending: deque = deque()           # (log_ns, item, bytes) read, not yet fed to the pipeline
+    pending_bytes = 0
+    split = _Split()
+    pipe.features_fn = pool.features
+    try:
         for log_ns, item, raw in iter_vibration(path, topic, run.info):
-            t1 = time.perf_counter()
-            t_dec += t1 - t
-            stop = handle(log_ns, item, len(raw.data))
-            t = time.perf_counter()
-            t_pipe += t - t1
-            if stop:
-                break
-    else:
-        import copy
-        from concurrent.futures import ProcessPoolExecutor
-        cut: list = []
-        inflight: deque = deque()          # (digest, future) in window order
-
-        def record(*args, **kwargs):
-            cut.append((args, kwargs))
-            raise _Cut("window cut for the worker pool")
-
-        def precomputed(*args, **kwargs):
-            key = _inputs_digest(args, kwargs)
-            for i, (d, fut) in enumerate(inflight):
-                if d == key:
-                    break
-            else:
-                return compute_features(*args, **kwargs)        # not cut ahead: compute here
-            for _ in range(i):
-                inflight.popleft()[1].cancel()                  # windows the pipeline did not finish
-            inflight.popleft()
-            t_wait = time.perf_counter()
-            try:
-                ok, res, secs = fut.result()
-            except Exception:  # noqa: BLE001 - a broken pool: compute here
-                return compute_features(*args, **kwargs)
-            if not ok:
-                raise res                                       # compute_features' ValueError, as here
-            # processing_s: the worker's compute time instead of the wait for it
-            worker_s[id(res[0])] = secs - (time.perf_counter() - t_wait)
-            run.precomputed += 1
-            return res
-
-        cutter = copy.deepcopy(pipe)
-        cutter.features_fn = record
-        pending: deque = deque()           # (log_ns, item, bytes) read, not yet fed to the pipeline
-        pending_bytes = 0
-        ahead = _AHEAD_PER_WORKER * workers
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context())
-        run.workers = workers
-        broken = False
-        pipe.features_fn = precomputed
-        try:
-            for log_ns, item, raw in iter_vibration(path, topic, run.info):
-                t1 = time.perf_counter()
-                t_dec += t1 - t
-                n_bytes = len(raw.data)
-                if isinstance(item, Chunk):
-                    cutter.feed(item)
-                    cutter._pending_events.clear()            # it never returns a result: keep it small
-                    for args, kwargs in cut:
-                        if broken:
-                            break
-                        try:
-                            fut = pool.submit(_window_features, *_pack_inputs(args, kwargs))
-                        except Exception:  # noqa: BLE001 - a broken pool: the pipeline computes
-                            broken = True
-                            break
-                        inflight.append((_inputs_digest(args, kwargs), fut))
-                    cut.clear()
-                pending.append((log_ns, item, n_bytes))
-                pending_bytes += n_bytes
-                while pending and (len(inflight) > ahead or pending_bytes > _MAX_PENDING_BYTES):
-                    m = pending.popleft()
-                    pending_bytes -= m[2]
-                    handle(*m)
-                while len(inflight) > ahead:                    # cut but never asked for
-                    inflight.popleft()[1].cancel()
-                t = time.perf_counter()
-                t_pipe += t - t1
-            t1 = time.perf_counter()
-            t_dec += t1 - t
-            while pending:
-                handle(*pending.popleft())
-            t = time.perf_counter()
-            t_pipe += t - t1
-        finally:
-            pipe.features_fn = compute_features
-            for _, fut in inflight:
-                fut.cancel()
-            pool.shutdown(wait=True, cancel_futures=True)
-    run.decode_s, run.pipeline_s = t_dec + (time.perf_counter() - t), t_pipe
-    if run.messages == 0:
-        have = ", ".join(sorted(run.info.channels)) or "no topics"
-        raise McapError(f"{run.info.path}: no messages on topic {topic!r}; the file has: {have}")
-    return run
+            split.read()
+            if isinstance(item, Chunk):
+                pool.cut_ahead(item)
+            pending.append((log_ns, item, len(raw.data)))
+            pending_bytes += len(raw.data)
+            while pending and (pool.full or pending_bytes > MAX_PENDING_BYTES):
+                m = pending.popleft()
+                pending_bytes -= m[2]
+                replay.handle(*m)
+            pool.drop_unasked()
+            split.fed()
+        split.read()
+        while pending:
+            replay.handle(*pending.popleft())
+        split.fed()
+    finally:
+        pipe.features_fn = compute_features
+        pool.close()
+        run.precomputed = pool.precomputed
+    split.read()
+    run.decode_s, run.pipeline_s = split.read_s, split.pipeline_s
 
 
 def results_path(recording, out_dir) -> Path:

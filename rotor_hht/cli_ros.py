@@ -1,13 +1,12 @@
-"""``rotor-hht run | record | play``: the argument parsing; the work is in :mod:`rotor_hht.ros_tools`."""
+"""``rotor-hht run | record | play | delay``: the argument parsing; the work is in :mod:`rotor_hht.ros_run`
+(run) and :mod:`rotor_hht.ros_tools` (record, play, delay)."""
 from __future__ import annotations
 
-import argparse
-import sys
-
 from msgs_util.topics import DEFAULT_RECORD_TOPICS
-from rotor_hht.ros_tools import _cmd_delay, _cmd_play, _cmd_record, _cmd_run
+from rotor_hht.ros_run import cmd_run
+from rotor_hht.ros_tools import cmd_delay, cmd_play, cmd_record
 
-__all__ = ["register", "main"]
+__all__ = ["register"]
 
 
 def register(subparsers) -> None:
@@ -35,7 +34,7 @@ def register(subparsers) -> None:
                    help="the simulator publishes /clock and the monitor uses it (use_sim_time)")
     p.add_argument("--no-monitor", action="store_true", help="start the simulator only "
                    "(the monitor command is ROTOR_HHT_MONITOR_CMD if set, else python -m hht_monitor_node)")
-    p.set_defaults(func=_cmd_run)
+    p.set_defaults(func=cmd_run)
 
     p = subparsers.add_parser("record", help="record ROS 2 topics (raw CDR) to MCAP",
                               description="Subscribe to the topics as their publishers appear and write the raw "
@@ -44,7 +43,7 @@ def register(subparsers) -> None:
     p.add_argument("--namespace", default="/", metavar="NS",
                    help="resolve relative topic names in this namespace (default /)")
     p.add_argument("topics", nargs="*", help="topics (default: " + " ".join(DEFAULT_RECORD_TOPICS) + ")")
-    p.set_defaults(func=_cmd_record)
+    p.set_defaults(func=cmd_record)
 
     p = subparsers.add_parser("play", help="republish an MCAP recording with its original timing")
     p.add_argument("file", metavar="FILE.mcap")
@@ -52,7 +51,7 @@ def register(subparsers) -> None:
     p.add_argument("--loop", action="store_true", help="play again and again")
     p.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
                    help="wait (up to 60 s) for N matched subscriptions before playing")
-    p.set_defaults(func=_cmd_play)
+    p.set_defaults(func=cmd_play)
 
     p = subparsers.add_parser("delay", help="delay of a chunk topic: receive time less the chunk's stamp "
                               "(as ros2 topic delay)",
@@ -65,15 +64,4 @@ def register(subparsers) -> None:
     p.add_argument("--count", type=int, default=0, metavar="N", help="stop after N stamped chunks (default: Ctrl-C)")
     p.add_argument("--use-sim-time", action="store_true", help="measure against /clock (use_sim_time)")
     p.add_argument("--json", action="store_true", help="print one JSON summary at the end instead")
-    p.set_defaults(func=_cmd_delay)
-
-
-def main(argv=None) -> int:   # for python -m rotor_sim_node.ros_cli
-    parser = argparse.ArgumentParser(prog="rotor-hht")
-    register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return int(args.func(args) or 0)
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    p.set_defaults(func=cmd_delay)

@@ -1,4 +1,4 @@
-"""``rotor-hht run | record | play``: start, record and replay the ROS 2 nodes.
+"""``rotor-hht record | play | delay``: record, replay and time the ROS 2 topics (``run``: :mod:`rotor_hht.ros_run`).
 
 Every ROS 2 process of this project runs inside a private network namespace
 with only loopback up (DDS discovery multicasts on every interface it sees).
@@ -9,41 +9,31 @@ Each command here checks that it is inside one (the only network interface is
 
 with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a ``ROS_DOMAIN_ID`` held
 by no other rotor_hht namespace on the machine (FastDDS shared-memory segments
-are shared across network namespaces, so the domains must differ too).
-Processes that must talk to each other have to share one namespace: ``run``
-starts the simulator, the monitor and (``--record``) the recorder inside its
-own; ``record`` and ``play`` on their own only see nodes started inside the
-same namespace (for instance from a shell started with
+are shared across network namespaces, so the domains must differ too;
+:mod:`rotor_hht.netns`). Processes that must talk to each other have to share
+one namespace: ``run`` starts the simulator, the monitor and (``--record``) the
+recorder inside its own; ``record`` and ``play`` on their own only see nodes
+started inside the same namespace (for instance from a shell started with
 ``unshare -n sh -c 'ip link set lo up; exec bash'``).
 
-rclpy is imported only inside the commands, so the namespace helpers
-(:func:`ros_env`, :func:`netns_argv`, :func:`in_private_netns`,
-:func:`allocate_domain_id`) also serve the test harness without ROS.
+rclpy is imported only inside the commands. A bad option or file is a
+:class:`~rotor_hht.cli_checks.CliError`, printed by :mod:`rotor_hht.cli`.
 """
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import json
-import os
-import shlex
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-from msgs_util.signals import StopSignals, run_node
-from msgs_util.topics import DEFAULT_RECORD_TOPICS, FAULT_TOPIC, QosSpec, qos_for_topic, resolve
+from msgs_util.signals import run_node
+from msgs_util.topics import DEFAULT_RECORD_TOPICS, QosSpec, qos_for_topic, resolve
 from rotor_hht.cli_checks import CliError
-from rotor_hht.launch_checks import check_namespace, check_out_path, check_params_file, check_playable
-from rotor_hht.netns import _ensure_netns, _pending_loop_guard, ensure_netns, in_private_netns, netns_problem, ros_env  # noqa: F401
+from rotor_hht.launch_checks import check_namespace, check_out_path, check_playable
+from rotor_hht.netns import _ensure_netns, _pending_loop_guard
 
-__all__ = ["DEFAULT_RECORD_TOPICS", "FAULT_TOPIC"]
-
-
-#: how long ``rotor-hht run`` waits to hear the monitor before it starts the simulator anyway
-MONITOR_MATCH_TIMEOUT_S = 60.0
+__all__ = ["cmd_record", "cmd_play", "cmd_delay", "matching_qos"]
 
 
 # --------------------------------------------------------------------------- ROS helpers
@@ -54,7 +44,7 @@ def _msg_class(type_name: str):
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
-def _matching_qos(node, topic: str, depth: int = 1000):
+def matching_qos(node, topic: str, depth: int = 1000):
     """A subscription QoS that matches every publisher of ``topic`` (as rosbag2 adapts)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -133,7 +123,7 @@ class _Recorder:
                 self.node.get_logger().warning(f"{topic}: message type {type_name} not importable; skipped")
                 self.subs[topic] = None
                 continue
-            qos = _matching_qos(self.node, topic)
+            qos = matching_qos(self.node, topic)
             self.types[topic] = type_name
             self.recorder.register_topic(topic, type_name, qos_profiles=_offered_qos_yaml(infos))
             self.subs[topic] = self.node.create_subscription(
@@ -148,7 +138,7 @@ class _Recorder:
         self.recorder.close()
 
 
-def _cmd_record(args) -> int:
+def cmd_record(args) -> int:
     problem = check_out_path(args.out) or check_namespace(args.namespace)
     if problem:
         raise CliError(problem)
@@ -185,7 +175,7 @@ def _read_mcap(path: str):
             yield m.topic, m.type_name, m.data, m.log_time_ns
 
 
-def _cmd_play(args) -> int:
+def cmd_play(args) -> int:
     if args.rate <= 0:
         raise CliError("--rate must be > 0")
     if not Path(args.file).exists():
@@ -240,7 +230,7 @@ def _cmd_play(args) -> int:
 
 # --------------------------------------------------------------------------- delay
 
-def _cmd_delay(args) -> int:
+def cmd_delay(args) -> int:
     """``ros2 topic delay`` for the chunk topics: this node's clock at receipt less the chunk's ``stamp``
     (the clock's time of its first sample; msgs_util/README.md), over a moving window."""
     problem = check_namespace(args.namespace)
@@ -303,184 +293,3 @@ def _cmd_delay(args) -> int:
         return 0
 
     return _ros_main(body, "rotor_hht_delay")
-
-
-# --------------------------------------------------------------------------- run
-
-def _node_cmd(module: str, *ros_args: str) -> list[str]:
-    return [sys.executable, "-m", module, "--ros-args", *ros_args]
-
-
-def _describe_fault(text: str) -> str:
-    try:
-        obj = json.loads(text)
-    except ValueError:
-        return text
-    if not isinstance(obj, dict):
-        return text
-    head = [f"t={obj[k]} s" for k in ("time_s", "t_s", "stamp") if k in obj][:1]
-    label = [f"{k}={obj[k]}" for k in ("fault", "decision", "label", "diagnosis", "confidence") if k in obj]
-    return " ".join(head + label) if label else text
-
-
-def _stop_group(pgid: int, procs: list, timeout: float = 15.0) -> None:
-    """SIGINT to the node group, then SIGTERM, then SIGKILL, each after waiting."""
-    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
-        if all(p.poll() is not None for p in procs):
-            return
-        try:
-            os.killpg(pgid, sig)
-        except ProcessLookupError:
-            return
-        deadline = time.monotonic() + wait
-        while time.monotonic() < deadline and any(p.poll() is None for p in procs):
-            time.sleep(0.05)
-
-
-def _popen_in_group(cmd, env, pgid: int) -> subprocess.Popen:
-    """Start ``cmd`` in process group ``pgid`` (0: a new group led by it)."""
-    if sys.version_info >= (3, 11):
-        return subprocess.Popen(cmd, env=env, process_group=pgid)
-    return subprocess.Popen(cmd, env=env, preexec_fn=lambda: os.setpgid(0, pgid))
-
-
-def _cmd_run(args) -> int:
-    if args.duration is not None and args.duration <= 0:
-        raise CliError("--duration must be > 0")
-    if args.real_time_factor < 0:
-        raise CliError("--real-time-factor must be >= 0")
-    problem = (check_namespace(args.namespace)
-               or (check_params_file(args.params_file, args.case) if args.params_file else None)
-               or (check_out_path(args.record, "--record") if args.record else None))
-    if problem:
-        raise CliError(problem)
-    argv = ["run", "--case", args.case, "--real-time-factor", repr(args.real_time_factor),
-            "--model", args.model, "--namespace", args.namespace, "--rotor-id", args.rotor_id]
-    if args.duration is not None:
-        argv += ["--duration", repr(args.duration)]
-    if args.record:
-        argv += ["--record", args.record]
-    if args.params_file:
-        argv += ["--params-file", str(Path(args.params_file).resolve())]
-    if args.no_monitor:
-        argv += ["--no-monitor"]
-    if args.use_sim_time:
-        argv += ["--use-sim-time"]
-    rc = _ensure_netns(argv)
-    if rc is not None:
-        return rc
-    _pending_loop_guard()
-    # first SIGINT / SIGTERM: stop the nodes and finish; later ones ignored (no watchdog: _stop_group
-    # escalates to SIGTERM and SIGKILL itself, and each node bounds its own shutdown)
-    stop = StopSignals(prog="rotor-hht run", timeout_s=None)
-
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
-    from std_msgs.msg import String
-
-    ns = "/" + args.namespace.strip("/")
-    common = ["-r", f"__ns:={ns}"] if ns != "/" else []
-    if args.rotor_id:
-        common += ["-p", f"rotor_id:={args.rotor_id}"]
-    # the monitor gets nothing from the simulator: it estimates the torsional natural frequency itself
-    monitor_cmd = shlex.split(os.environ.get("ROTOR_HHT_MONITOR_CMD", "")) or _node_cmd(
-        "hht_monitor_node", *common, *(["-p", "use_sim_time:=true"] if args.use_sim_time else []))
-    have_monitor = not args.no_monitor and (
-        "ROTOR_HHT_MONITOR_CMD" in os.environ or importlib.util.find_spec("hht_monitor_node.node") is not None)
-    if not args.no_monitor and not have_monitor:
-        print("rotor-hht run: hht_monitor_node.node is not available; running the simulator only",
-              file=sys.stderr)
-    sim_args = ["-p", f"real_time_factor:={float(args.real_time_factor)}", "-p", f"model:={args.model}",
-                "-p", f"wait_for_subscribers:={int(have_monitor) + int(bool(args.record))}", *common]
-    if args.use_sim_time:
-        sim_args += ["-p", "publish_clock:=true"]       # the simulator is the clock
-    if args.params_file:
-        sim_args += ["--params-file", args.params_file]
-    if args.case:
-        sim_args += ["-p", f"case:={args.case}"]
-    if args.duration is not None:
-        sim_args += ["-p", f"duration_s:={float(args.duration)}"]
-    cmds = []
-    if args.record:
-        cmds.append(("recorder", [sys.executable, "-m", "rotor_hht.cli", "record", "--out", args.record,
-                                  "--namespace", ns]))
-    if have_monitor:
-        cmds.append(("hht_monitor_node", monitor_cmd))
-    cmds.append(("rotor_sim_node", _node_cmd("rotor_sim_node", *sim_args)))
-
-    env = ros_env()
-    procs: dict[str, subprocess.Popen] = {}
-    pgid = 0
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node("rotor_hht_launcher")
-    fault_topic = resolve(FAULT_TOPIC, ns)
-    decisions = []
-
-    def on_fault(msg):
-        if '"fault":"stale"' in msg.data:      # no current decision (the input stopped): a state, not a window
-            print(f"rotor-hht run: the monitor says stale: {json.loads(msg.data).get('message')}", file=sys.stderr)
-            return
-        decisions.append(msg.data)
-        print(f"hht_monitor: {_describe_fault(msg.data)}", flush=True)
-
-    fault_sub = None
-    code = 0
-
-    def listen(t: float) -> None:
-        nonlocal fault_sub
-        rclpy.spin_once(node, timeout_sec=t)
-        if fault_sub is None and node.get_publishers_info_by_topic(fault_topic):
-            # QoS of the monitor's publisher (TRANSIENT_LOCAL, depth 1)
-            fault_sub = node.create_subscription(String, fault_topic, on_fault,
-                                                 _matching_qos(node, fault_topic, depth=100))
-
-    try:
-        for name, cmd in cmds[:-1]:                 # recorder and monitor first
-            p = _popen_in_group(cmd, env, pgid)
-            pgid = pgid or p.pid
-            procs[name] = p
-        if have_monitor:
-            # the simulator starts once this process hears the monitor: the fault topic keeps only the
-            # last decision, so one published before the match would be lost (discovery of a new
-            # participant can take seconds on a loaded machine)
-            deadline = time.monotonic() + MONITOR_MATCH_TIMEOUT_S
-            while not (fault_sub is not None and fault_sub.get_publisher_count() > 0) and not stop.stopped:
-                if any(p.poll() is not None for p in procs.values()) or time.monotonic() > deadline:
-                    print("rotor-hht run: the monitor's decisions are not heard yet; starting the simulator "
-                          "anyway (early decisions may not be printed)", file=sys.stderr)
-                    break
-                listen(0.05)
-        name, cmd = cmds[-1]
-        p = _popen_in_group(cmd, env, pgid)
-        pgid = pgid or p.pid
-        procs[name] = p
-        sim = procs["rotor_sim_node"]
-        while sim.poll() is None and not stop.stopped:
-            listen(0.1)
-            dead = [n for n, p in procs.items() if p is not sim and p.poll() is not None]
-            if dead:
-                print(f"rotor-hht run: {', '.join(dead)} exited early (rc "
-                      f"{', '.join(str(procs[n].returncode) for n in dead)})", file=sys.stderr)
-                code = 1
-                break
-        if sim.poll() is not None and sim.returncode != 0:
-            code = 1
-        # the monitor may still be working through the last chunks: listen a little longer
-        t_end = time.monotonic() + (2.0 if code == 0 and not stop.stopped else 0.0)
-        while time.monotonic() < t_end and not stop.stopped:
-            listen(0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if pgid:
-            _stop_group(pgid, list(procs.values()))
-        node.destroy_node()
-        rclpy.try_shutdown()
-        stop.ignore()
-    bad = {n: p.returncode for n, p in procs.items() if p.returncode not in (0, None)}
-    if bad:
-        print("rotor-hht run: exit codes " + ", ".join(f"{n}={c}" for n, c in bad.items()), file=sys.stderr)
-        code = code or 1
-    print(f"rotor-hht run: {len(decisions)} monitor decisions", file=sys.stderr)
-    return code

@@ -21,10 +21,10 @@ ALLOWED = {
 }
 ROS_MODULES = {"rclpy", "rcl_interfaces", "diagnostic_msgs", "std_msgs", "sensor_msgs", "rosgraph_msgs",
                "builtin_interfaces", "launch", "launch_ros"}
-#: the node modules and the one ROS-tooling module (launcher, record, play) plus the benchmark's
+#: the node modules, the ROS-tooling modules (record, play, delay; the launcher) and the benchmark's
 #: listener node
 ROS_ALLOWED = {"rotor_sim_node/node.py", "hht_monitor_node/node.py", "rotor_hht/ros_tools.py",
-               "rotor_hht/listener_node.py"}
+               "rotor_hht/ros_run.py", "rotor_hht/listener_node.py"}
 MAX_LINES = 500
 #: packages whose modules import no private name (``_x``) of another module
 PRIVATE_CHECKED = ("hht_monitor_node",)

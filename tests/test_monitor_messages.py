@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hht_monitor_node import messages as M
+from hht_monitor_node.event_hold import is_quiet_event
 from hht_monitor_node.pipeline import MonitorPipeline, PipelineEvent, WindowResult
 from msgs_util.chunk import vibration_chunk
 
@@ -102,7 +103,7 @@ def test_stream_status_names_the_events():
 
 def test_an_incomplete_first_window_is_not_a_warning():
     e = PipelineEvent("window_discarded", 500, 940, "window 0 discarded: incomplete", window=0)
-    assert M.is_quiet_event(e)
+    assert is_quiet_event(e)
     st = M.stream_status([e])
     assert st["level"] == M.OK and "incomplete" in st["message"]
     assert M.stream_status([])["message"] == "contiguous"

@@ -1,4 +1,4 @@
-"""``rotor-hht run | record | play`` (rotor_hht.ros_tools), inside private network namespaces."""
+"""``rotor-hht run | record | play`` (rotor_hht.ros_run, rotor_hht.ros_tools), inside private network namespaces."""
 from __future__ import annotations
 
 import signal
