@@ -45,6 +45,7 @@ from dataclasses import asdict, dataclass, field
 from msgs_util.errors import fail
 
 from .features import FeatureConfig, invalid_features
+from .tunables import check_fields, tunable
 
 __all__ = ["CLASSES", "LEVELS", "LEVEL_CODES", "FAULTS", "MODES", "MODE_NOTES", "SILENT_TORSION_NOTE", "ScoreModel",
            "DetectorConfig",
@@ -171,34 +172,32 @@ def default_models() -> dict:
 
 @dataclass(frozen=True)
 class DetectorConfig:
-    """Decision settings (defaults documented in docs/detector.md)."""
+    """Decision settings (declared once: :mod:`.tunables`; defaults documented in docs/detector.md); the
+    score models are data (:mod:`.score_model`), not tunables."""
 
-    #: below this share of the lateral variance at 1X there is no rotor response (noise alone ~2/N)
-    min_1x_share: float = 0.01
-    #: a torsional channel is used when its synchronous lines above the noise floor hold at least this share
-    #: of its variance (noise alone: ~0 +- 0.01); else the lateral rules decide (SILENT_TORSION_NOTE)
-    min_torsional_share: float = 0.1
-    #: one window: fault present when score >= decide
-    decide: float = 0.5
-    #: hysteresis: become active above enter, inactive below leave, each in `confirm` consecutive windows
-    enter: float = 0.6
-    leave: float = 0.4
-    confirm: int = 2
+    min_1x_share: float = tunable(0.01, "no decision (invalid window, with the reason) below this share of the "
+                                  "lateral variance at 1X: no rotor response (noise alone ~2/N)", lo=0.0, hi=1.0)
+    #: noise alone gives ~0 +- 0.01 (SILENT_TORSION_NOTE below it)
+    min_torsional_share: float = tunable(0.1, "a torsional channel votes when its synchronous lines above the noise "
+                                         "floor hold at least this share of its variance; else 'lateral rules "
+                                         "only'", lo=0.0, hi=1.0)
+    decide: float = tunable(0.5, "one window: a fault is present when its score >= this (also the first window "
+                            "after a reset)", lo=0.0, hi=1.0, lo_open=True)
+    enter: float = tunable(0.6, "hysteresis: a fault becomes active when its score is above this in `confirm` "
+                           "consecutive windows (leave <= decide <= enter)", lo=0.0, hi=1.0)
+    leave: float = tunable(0.4, "hysteresis: an active fault becomes inactive when its score is below this in "
+                           "`confirm` consecutive windows", lo=0.0, hi=1.0)
+    confirm: int = tunable(2, "hysteresis: consecutive windows beyond enter / leave that change a fault's state",
+                           "windows", lo=1, hi=100)
     features: FeatureConfig = field(default_factory=FeatureConfig)
     #: {mode: {fault: ScoreModel}}; default: the packaged models
     models: dict = field(default_factory=default_models)
 
     def __post_init__(self):
-        _finite("DetectorConfig.min_1x_share", self.min_1x_share, 0.0, 1.0)
-        _finite("DetectorConfig.min_torsional_share", self.min_torsional_share, 0.0, 1.0)
-        _finite("DetectorConfig.decide", self.decide, 0.0, 1.0, lo_open=True)
-        _finite("DetectorConfig.enter", self.enter, 0.0, 1.0)
-        _finite("DetectorConfig.leave", self.leave, 0.0, 1.0)
-        if isinstance(self.confirm, bool) or not isinstance(self.confirm, int) or not 1 <= self.confirm <= 100:
-            fail("DetectorConfig.confirm", self.confirm, "an integer in [1, 100] (consecutive windows)")
+        check_fields(self, "DetectorConfig.")
         if not self.leave <= self.decide <= self.enter:
             fail("DetectorConfig.enter/decide/leave", (self.enter, self.decide, self.leave),
-                  "leave <= decide <= enter")
+                 "leave <= decide <= enter")
         if not isinstance(self.features, FeatureConfig):
             fail("DetectorConfig.features", self.features, "a FeatureConfig")
         object.__setattr__(self, "models", models_from_dict(self.models))

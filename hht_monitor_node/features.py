@@ -71,6 +71,7 @@ from .hht import hht
 from .hht._checks import check_rate, check_signal
 from .orders import OrderBasis, order_amplitudes, order_spectrum, shaft_angle_rad, whirl_components
 from .torsional_estimate import MIN_ORDER, estimate_torsional_frequency
+from .tunables import check_fields, tunable
 
 __all__ = ["FeatureConfig", "window_features", "compute_features", "invalid_features", "drop_torsional",
            "order_amplitudes", "whirl_components", "FEATURE_KEYS", "LATERAL_KEYS", "ORBIT_KEYS", "TORSIONAL_KEYS",
@@ -83,48 +84,37 @@ HIGH_ORDER = 4.0
 
 @dataclass(frozen=True)
 class FeatureConfig:
-    """Tunables of the feature extraction (defaults documented in docs/detector.md)."""
+    """Tunables of the feature extraction (declared once: :mod:`.tunables`; defaults documented in
+    docs/detector.md)."""
 
-    #: half-width of the HHT band around the torsional natural frequency, as a fraction of it
-    tn_band: float = 0.12
-    #: highest order analysed (also at most 0.4 fs / f_rot)
-    max_order: float = 40.0
-    #: highest modulating order searched (half orders 0.5X ... this)
-    mod_max_order: float = 6.0
-    #: lateral burst band, in orders of rotation
-    burst_min_order: float = 3.5
-    burst_max_order: float = 15.0
-    #: a burst: smoothed band energy > burst_factor x its median and > burst_min_level x 1X energy
-    burst_factor: float = 4.0
-    burst_min_level: float = 2e-3
-    burst_smooth_deg: float = 10.0
-    #: bursts closer than this (shaft degrees) are merged
-    burst_merge_deg: float = 30.0
-    #: shaft-angle bin of the 1X IF profile, degrees
-    if_bin_deg: float = 10.0
-    #: a torsional channel whose RMS is below this (rad) is flat: no sensor resolves it (the simulator's
-    #: uncracked rotor without rub twists by ~1e-19 rad, rounding)
-    torsional_floor_rad: float = 1e-12
+    tn_band: float = tunable(0.12, "half-width of the HHT band around the torsional natural frequency, as a "
+                             "fraction of it", lo=0.0, hi=0.5, lo_open=True)
+    max_order: float = tunable(40.0, "highest order analysed (also at most 0.4 fs / f_rot)", lo=4.0, hi=1000.0,
+                               lo_open=True)
+    mod_max_order: float = tunable(6.0, "highest modulating order searched (half orders 0.5X ... this)", lo=0.5,
+                                   hi=50.0, lo_open=True)
+    burst_min_order: float = tunable(3.5, "lateral burst band: lowest order", lo=1.0, hi=1000.0, lo_open=True)
+    burst_max_order: float = tunable(15.0, "lateral burst band: highest order (above burst_min_order)", lo=1.0,
+                                     hi=1000.0, lo_open=True)
+    burst_factor: float = tunable(4.0, "a burst: smoothed band energy above this x its median", lo=1.0, hi=1e6,
+                                  lo_open=True)
+    burst_min_level: float = tunable(2e-3, "a burst: smoothed band energy above this x the 1X energy", lo=0.0,
+                                     hi=1e6, lo_open=True)
+    burst_smooth_deg: float = tunable(10.0, "smoothing of the burst-band energy", "shaft degrees", lo=0.0,
+                                      hi=360.0, lo_open=True)
+    burst_merge_deg: float = tunable(30.0, "bursts closer than this are merged", "shaft degrees", lo=0.0, hi=360.0,
+                                     lo_open=True)
+    if_bin_deg: float = tunable(10.0, "shaft-angle bin of the 1X instantaneous-frequency profile", "deg", lo=0.0,
+                                hi=180.0, lo_open=True)
+    #: no sensor resolves less (the simulator's uncracked rotor without rub twists by ~1e-19 rad, rounding)
+    torsional_floor_rad: float = tunable(1e-12, "a torsional channel with an RMS below this is flat (lateral rules "
+                                         "decide)", "rad", lo=0.0, hi=1.0, lo_open=True)
 
     def __post_init__(self):
-        def pos(name, lo=0.0, hi=math.inf):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo < v <= hi:
-                fail(f"FeatureConfig.{name}", v, f"a finite number in ({lo}, {hi}]")
-        pos("tn_band", 0.0, 0.5)
-        pos("max_order", 4.0, 1000.0)
-        pos("mod_max_order", 0.5, 50.0)
-        pos("burst_min_order", 1.0, 1000.0)
-        pos("burst_max_order", 1.0, 1000.0)
-        pos("burst_factor", 1.0, 1e6)
-        pos("burst_min_level", 0.0, 1e6)
-        pos("burst_smooth_deg", 0.0, 360.0)
-        pos("burst_merge_deg", 0.0, 360.0)
-        pos("if_bin_deg", 0.0, 180.0)
-        pos("torsional_floor_rad", 0.0, 1.0)
+        check_fields(self, "FeatureConfig.")
         if self.burst_max_order <= self.burst_min_order:
             fail("FeatureConfig.burst_max_order", self.burst_max_order,
-                  f"a number > burst_min_order = {self.burst_min_order}")
+                 f"a number > burst_min_order = {self.burst_min_order}")
 
     def as_dict(self) -> dict:
         return asdict(self)

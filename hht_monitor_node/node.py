@@ -39,7 +39,7 @@ node writes what it publishes (and, with ``record_input``, what it receives) to 
 MCAP file and closes it (summary included) on SIGINT / SIGTERM.
 
 ``python -m hht_monitor_node.node --help`` lists the parameters; ``--params-yaml``
-prints a ``--params-file`` with every default.
+prints a ``--params-file`` with every default, ``--params-table`` the table of docs/detector.md.
 """
 from __future__ import annotations
 
@@ -444,8 +444,10 @@ def _source_ns(info) -> int | None:
 # --------------------------------------------------------------------------- main
 
 def _usage() -> str:
-    lines = ["usage: hht_monitor_node [--params-yaml] [--ros-args [--params-file FILE.yaml] [-p NAME:=VALUE ...]]",
-             "", __doc__.split("\n\n")[0], "", "  --params-yaml   print a params file with every default and exit",
+    lines = ["usage: hht_monitor_node [--params-yaml | --params-table] [--ros-args [--params-file FILE.yaml] "
+             "[-p NAME:=VALUE ...]]", "", __doc__.split("\n\n")[0], "",
+             "  --params-yaml   print a params file with every default and exit",
+             "  --params-table  print the parameters as a Markdown table (docs/detector.md) and exit",
              "", "parameters (default; constraints):"]
     for s in param_specs():
         lines.append(f"  {s.name} ({s.default!r}; {s.constraints})")
@@ -475,6 +477,9 @@ def main(args=None) -> int:
         return 0
     if "--params-yaml" in own:
         print(params_yaml(), end="")
+        return 0
+    if "--params-table" in own:
+        print(P.parameter_table_markdown())
         return 0
     return run_node(rclpy, _make_node, prog="hht_monitor_node", argv=argv,
                     errors={_BadParameter: (2, "invalid parameter")})

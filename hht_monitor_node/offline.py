@@ -36,6 +36,7 @@ from msgs_util.topics import MSG_TYPE, VIBRATION_TOPIC
 from .event_hold import EventHold, loud
 from .feature_pool import MAX_PENDING_BYTES, FeaturePool
 from .features import compute_features
+from .params import SPECS
 from .pipeline import MonitorPipeline, WindowResult
 from .recordings import ANALYSIS_NAMES
 
@@ -150,10 +151,11 @@ class OfflineRun:
         return pipeline_counts(self.pipeline, malformed_messages=len(self.malformed), latency_median_ms="n/a")
 
 
-#: the monitor node's defaults (hht_monitor_node/node.py param_specs)
-NODE_DEFAULTS = {"revolutions": 4, "torsional_hz": None, "hhs_max_order": 20.0, "hhs_n_freq": 100, "hhs_time_bin": 8,
-                 "hardware_id": "rotor", "event_hold_s": 5.0, "image_colormap": "viridis",
-                 "image_dynamic_range_db": 60.0}
+#: the monitor node's defaults of what the replay reproduces (hht_monitor_node.params; ``torsional_hz`` None:
+#: estimated per window, the parameter's 0; ``hardware_id``: the root namespace's rotor)
+NODE_DEFAULTS = {**{n: SPECS[n].default for n in ("revolutions", "hhs_max_order", "hhs_n_freq", "hhs_time_bin",
+                                                  "event_hold_s", "image_colormap", "image_dynamic_range_db")},
+                 "torsional_hz": SPECS["torsional_hz"].default or None, "hardware_id": "rotor"}
 
 
 def _check_workers(workers) -> int:
@@ -164,8 +166,9 @@ def _check_workers(workers) -> int:
 
 
 def run_mcap(path, *, topic: str = VIBRATION_TOPIC, pipeline: MonitorPipeline | None = None,
-             keep_samples: bool = False, revolutions: int = 4, torsional_hz: float | None = None,
-             detector_config=None, max_windows: int | None = None, event_hold_s: float = 5.0,
+             keep_samples: bool = False, revolutions: int = NODE_DEFAULTS["revolutions"],
+             torsional_hz: float | None = NODE_DEFAULTS["torsional_hz"], detector_config=None,
+             max_windows: int | None = None, event_hold_s: float = NODE_DEFAULTS["event_hold_s"],
              workers: int = 2, **pipeline_options) -> OfflineRun:
     """Feed every chunk on ``topic`` of the recording, in file order, into the monitor pipeline, as
     ``hht_monitor_node`` does with each message it receives.

@@ -1,9 +1,14 @@
 """Parameters of ``hht_monitor_node``: one :class:`~msgs_util.param_spec.ParamSpec` each (no ROS here).
 
-The node's own parameters, then ``detector.*``: the decision settings of
-:class:`~hht_monitor_node.detector.DetectorConfig` (validity, torsional-channel use, decide and the
-hysteresis enter / leave / confirm; the score models are data, :mod:`hht_monitor_node.score_model`)
-and ``detector.features.*`` every field of :class:`~hht_monitor_node.features.FeatureConfig`.
+The node's own parameters (declared here), then those declared with the settings they set
+(:mod:`hht_monitor_node.tunables`: meaning, unit, range and run-time flag once, in the dataclass):
+``detector.*`` the decision settings of :class:`~hht_monitor_node.detector.DetectorConfig`
+(validity, torsional-channel use, decide and the hysteresis enter / leave / confirm; the score
+models are data, :mod:`hht_monitor_node.score_model`), ``detector.features.*`` every field of
+:class:`~hht_monitor_node.features.FeatureConfig` and ``zones.*`` those of
+:class:`~hht_monitor_node.zones.ZoneLimits`. The node's descriptors, its ``--help``, the
+``--params-yaml`` file and the table of docs/detector.md (:func:`parameter_table_markdown`) are
+made from these specs.
 """
 from __future__ import annotations
 
@@ -11,73 +16,20 @@ from dataclasses import fields
 
 from hht_monitor_node.detector import DetectorConfig
 from hht_monitor_node.features import FeatureConfig
-from hht_monitor_node.zones import zone_param_specs
-from msgs_util.param_spec import INF, ParamSpec
+from hht_monitor_node.tunables import field_specs
+from hht_monitor_node.zones import ZoneLimits
+from msgs_util.param_spec import ParamSpec
 
-__all__ = ["ParamSpec", "CHANNEL_MODES", "param_specs", "detector_config_from", "params_yaml", "SPECS", "DOUBLES", "DOUBLE_ARRAYS",
-           "DETECTOR"]
-
-
-#: FeatureConfig's accepted ranges, (lo, hi] (its __post_init__)
-_FEATURE_RANGES = {"tn_band": (0.0, 0.5), "max_order": (4.0, 1000.0), "mod_max_order": (0.5, 50.0),
-                   "burst_min_order": (1.0, 1000.0), "burst_max_order": (1.0, 1000.0), "burst_factor": (1.0, 1e6),
-                   "burst_min_level": (0.0, 1e6), "burst_smooth_deg": (0.0, 360.0), "burst_merge_deg": (0.0, 360.0),
-                   "if_bin_deg": (0.0, 180.0), "torsional_floor_rad": (0.0, 1.0)}
-_FEATURE_TEXT = {
-    "tn_band": "half-width of the HHT band around the torsional natural frequency, as a fraction of it",
-    "max_order": "highest order analysed (also at most 0.4 fs / f_rot)",
-    "mod_max_order": "highest modulating order searched (half orders 0.5X ... this)",
-    "burst_min_order": "lateral burst band: lowest order", "burst_max_order": "lateral burst band: highest order",
-    "burst_factor": "a burst: smoothed band energy above this x its median",
-    "burst_min_level": "a burst: smoothed band energy above this x the 1X energy",
-    "burst_smooth_deg": "smoothing of the burst-band energy [shaft degrees]",
-    "burst_merge_deg": "bursts closer than this are merged [shaft degrees]",
-    "if_bin_deg": "shaft-angle bin of the 1X instantaneous-frequency profile [deg]",
-    "torsional_floor_rad": "a torsional channel with an RMS below this is flat (lateral rules decide) [rad]"}
-#: DetectorConfig's decision settings: (description, range, open_lo); the score models are data
-#: (hht_monitor_node/score_model.json), not parameters
-_DECISION = {
-    "min_1x_share": ("no decision (invalid window, with the reason) below this share of the lateral variance "
-                     "at 1X: no rotor response (noise alone ~2/N)", (0.0, 1.0), False),
-    "min_torsional_share": ("a torsional channel votes when its synchronous lines above the noise floor hold "
-                            "at least this share of its variance; else 'lateral rules only'", (0.0, 1.0), False),
-    "decide": ("one window: a fault is present when its score >= this (also the first window after a reset)",
-               (0.0, 1.0), True),
-    "enter": ("hysteresis: a fault becomes active when its score is above this in `confirm` consecutive "
-              "windows (leave <= decide <= enter)", (0.0, 1.0), False),
-    "leave": ("hysteresis: an active fault becomes inactive when its score is below this in `confirm` "
-              "consecutive windows", (0.0, 1.0), False),
-    "confirm": ("hysteresis: consecutive windows beyond enter / leave that change a fault's state",
-                (1, 100), False),
-}
+__all__ = ["ParamSpec", "CHANNEL_MODES", "param_specs", "detector_config_from", "params_yaml", "SPECS", "DOUBLES",
+           "DOUBLE_ARRAYS", "DETECTOR", "parameter_table_markdown"]
 
 
-def _detector_specs() -> list[ParamSpec]:
-    """``detector.*``: the decision settings of :class:`DetectorConfig` (the score models are the packaged
-    ones, :mod:`hht_monitor_node.score_model`), ``detector.features.*`` every field of
-    :class:`FeatureConfig`; defaults from the dataclasses."""
-    specs = []
-    cfg = DetectorConfig()
-    for f in fields(DetectorConfig):
-        v = getattr(cfg, f.name)
-        if f.name == "models":
-            continue
-        if isinstance(v, FeatureConfig):
-            for g in fields(FeatureConfig):
-                w = getattr(v, g.name)
-                text = _FEATURE_TEXT.get(g.name, g.name) + " (FeatureConfig)"
-                if isinstance(w, tuple):
-                    specs.append(ParamSpec(f"detector.features.{g.name}", [float(x) for x in w],
-                                           f"feature extraction: {text}", None, False))
-                else:
-                    specs.append(ParamSpec(f"detector.features.{g.name}", float(w), f"feature extraction: {text}",
-                                           _FEATURE_RANGES.get(g.name, (0.0, INF)), False, open_lo=True,
-                                           open_hi=g.name not in _FEATURE_RANGES))
-            continue
-        text, rng, open_lo = _DECISION[f.name]
-        default = int(v) if isinstance(v, int) and not isinstance(v, bool) else float(v)
-        specs.append(ParamSpec(f"detector.{f.name}", default, f"detector: {text}", rng, False, open_lo=open_lo))
-    return specs
+def _declared_specs() -> list[ParamSpec]:
+    """``detector.*`` (:class:`DetectorConfig`), ``detector.features.*`` (:class:`FeatureConfig`) and
+    ``zones.*`` (:class:`ZoneLimits`), from the fields' declarations; defaults from the dataclasses."""
+    return (field_specs(DetectorConfig, "detector.", "detector")
+            + field_specs(FeatureConfig, "detector.features.", "feature extraction")
+            + field_specs(ZoneLimits, "zones.", "shaft-vibration zones"))
 
 
 #: channel_mode -> the pipeline's channels (None: not used even when the stream has it)
@@ -120,7 +72,7 @@ def param_specs() -> list[ParamSpec]:
         ParamSpec("record_hhs", True, "Also record the HHS images (with record)"),
         ParamSpec("record_input", False, "Also record rotor/vibration and rotor/ground_truth as received "
                   "(with record)"),
-    ] + _detector_specs() + [ParamSpec(n, d, desc, rng) for n, d, desc, rng in zone_param_specs()]
+    ] + _declared_specs()
 
 
 SPECS = {s.name: s for s in param_specs()}
@@ -133,23 +85,11 @@ def detector_config_from(values: dict) -> DetectorConfig:
     """A validated :class:`DetectorConfig` from ``detector.*`` parameter values (missing ones: defaults).
     Raises ``ValueError`` naming the field."""
     base = DetectorConfig()
-    kw = {}
-    for f in fields(DetectorConfig):
-        v = getattr(base, f.name)
-        p = f"detector.{f.name}"
-        if isinstance(v, FeatureConfig):
-            fk = {}
-            for g in fields(FeatureConfig):
-                w = values.get(f"{p}.{g.name}", getattr(v, g.name))
-                fk[g.name] = tuple(float(x) for x in w) if isinstance(getattr(v, g.name), tuple) else float(w)
-            kw[f.name] = FeatureConfig(**fk)
-        elif f.name == "models":
-            kw[f.name] = v
-        elif isinstance(v, int) and not isinstance(v, bool):
-            kw[f.name] = int(values.get(p, v))
-        else:
-            kw[f.name] = float(values.get(p, v))
-    return DetectorConfig(**kw)
+    feats = {f.name: float(values.get(f"detector.features.{f.name}", getattr(base.features, f.name)))
+             for f in fields(FeatureConfig)}
+    kw = {f.name: type(f.default)(values.get(f"detector.{f.name}", getattr(base, f.name)))
+          for f in fields(DetectorConfig) if f.name not in ("features", "models")}
+    return DetectorConfig(**kw, features=FeatureConfig(**feats), models=base.models)
 
 
 def params_yaml() -> str:
@@ -165,3 +105,13 @@ def params_yaml() -> str:
         node[last] = s.default
     return ("# hht_monitor_node parameters (defaults). python -m hht_monitor_node.node --params-yaml\n"
             + yaml.safe_dump({"/**": {"ros__parameters": tree}}, sort_keys=False))
+
+
+def parameter_table_markdown() -> str:
+    """The table of every parameter of the node (docs/detector.md), generated from the specs."""
+    rows = ["| parameter | default | allowed | run time | meaning |", "| --- | --- | --- | --- | --- |"]
+    for s in param_specs():
+        allowed = s.allowed if (s.choices or s.range is not None) else "-"
+        text = s.description.replace("|", "\\|")
+        rows.append(f"| `{s.name}` | `{s.default!r}` | {allowed} | {'no' if s.read_only else 'yes'} | {text} |")
+    return "\n".join(rows)

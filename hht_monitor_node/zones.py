@@ -25,15 +25,17 @@ disc centre from the bearing line (its bearings are rigid), so the "probe" here 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from msgs_util.errors import fail
 from msgs_util.topics import MONITOR_NODE, ZONE_TASK, status_name
 
+from .tunables import check_fields, tunable
+
 __all__ = ["ZoneLimits", "assess", "zone_track", "zone_status", "ZONE_STATUS_NAME", "ZONES", "DEFAULT_PROBES",
-           "zone_param_specs", "limits_from_params"]
+           "limits_from_params"]
 
 ZONE_STATUS_NAME = status_name(MONITOR_NODE, ZONE_TASK)
 ZONES = ("A", "B", "C", "D")
@@ -46,20 +48,22 @@ _LEVEL = {"OK": 0, "WARN": 1, "ERROR": 2}
 class ZoneLimits:
     """Zone boundaries S_pp = k / sqrt(n) um (n in r/min) and the operational limits."""
 
-    k_ab: float = 4800.0
-    k_bc: float = 9000.0
-    k_cd: float = 13200.0
-    alarm_factor: float = 1.0      # ALARM at this x the B/C boundary
-    trip_factor: float = 1.0       # TRIP at this x the C/D boundary
-    n_min_rpm: float = 1000.0      # speed range of the formula (outside: extrapolated, flagged)
-    n_max_rpm: float = 30000.0
+    k_ab: float = tunable(4800.0, "zone boundary A/B: S_pp = k_ab / sqrt(n) um, n in r/min", "um sqrt(r/min)", lo=0.0,
+                          lo_open=True, runtime=False)
+    k_bc: float = tunable(9000.0, "zone boundary B/C: S_pp = k_bc / sqrt(n) um", "um sqrt(r/min)", lo=0.0,
+                          lo_open=True, runtime=False)
+    k_cd: float = tunable(13200.0, "zone boundary C/D: S_pp = k_cd / sqrt(n) um", "um sqrt(r/min)", lo=0.0,
+                          lo_open=True, runtime=False)
+    alarm_factor: float = tunable(1.0, "ALARM at this x the B/C boundary", lo=0.0, lo_open=True, runtime=False)
+    trip_factor: float = tunable(1.0, "TRIP at this x the C/D boundary", lo=0.0, lo_open=True, runtime=False)
+    n_min_rpm: float = tunable(1000.0, "lowest speed of the boundary formula (below: extrapolated, flagged)", "r/min",
+                               lo=0.0, lo_open=True, runtime=False)
+    n_max_rpm: float = tunable(30000.0, "highest speed of the boundary formula (above: extrapolated, flagged)",
+                               "r/min", lo=0.0, lo_open=True, runtime=False)
     standard: str = "ISO 7919-3 Annex A: S_pp = k/sqrt(n) um, k = 4800 (A/B), 9000 (B/C), 13200 (C/D)"
 
     def __post_init__(self):
-        for f in ("k_ab", "k_bc", "k_cd", "alarm_factor", "trip_factor", "n_min_rpm", "n_max_rpm"):
-            v = getattr(self, f)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                fail(f"zones.{f}", v, "a finite number > 0")
+        check_fields(self, "zones.")
         if not self.k_ab < self.k_bc < self.k_cd:
             fail("zones.k_bc", self.k_bc, f"k_ab < k_bc < k_cd (k_ab = {self.k_ab:g}, k_cd = {self.k_cd:g})")
         if not self.n_min_rpm < self.n_max_rpm:
@@ -186,19 +190,6 @@ def zone_status(z: dict, hardware_id: str = "", status: str = ZONE_STATUS_NAME) 
               ("in_speed_range", z["in_speed_range"]), ("standard", z["standard"])]
     return {"level": _LEVEL[z["level"]], "name": status, "message": msg, "hardware_id": str(hardware_id),
             "values": [{"key": k, "value": _fmt(v)} for k, v in pairs]}
-
-
-def zone_param_specs() -> list[tuple]:
-    """(name, default, description, range) of the monitor node's ``zones.*`` parameters."""
-    d = ZoneLimits()
-    desc = {"k_ab": "zone boundary A/B: S_pp = k_ab / sqrt(n) um, n in r/min",
-            "k_bc": "zone boundary B/C: S_pp = k_bc / sqrt(n) um",
-            "k_cd": "zone boundary C/D: S_pp = k_cd / sqrt(n) um",
-            "alarm_factor": "ALARM at this x the B/C boundary", "trip_factor": "TRIP at this x the C/D boundary",
-            "n_min_rpm": "lowest speed of the boundary formula [r/min] (below: extrapolated, flagged)",
-            "n_max_rpm": "highest speed of the boundary formula [r/min]"}
-    return [(f"zones.{f.name}", float(getattr(d, f.name)), f"shaft-vibration zones: {desc[f.name]}", (1e-9, 1e9))
-            for f in fields(ZoneLimits) if f.name in desc]
 
 
 def limits_from_params(values: dict) -> ZoneLimits:

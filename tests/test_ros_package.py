@@ -81,6 +81,7 @@ def _specs():
 
 def _accepts(kind, spec, value) -> bool:
     from hht_monitor_node.params import detector_config_from
+    from hht_monitor_node.zones import limits_from_params
     from rotor_sim_node.model.config import ConfigError, RotorConfig
     from rotor_sim_node.params import node_specs
     if kind == "sim" and spec.name not in {s.name for s in node_specs()}:
@@ -95,16 +96,24 @@ def _accepts(kind, spec, value) -> bool:
             return True
         except ValueError:
             return False
+    if kind == "monitor" and spec.name.startswith("zones."):
+        try:
+            limits_from_params({spec.name: value})
+            return True
+        except ValueError:
+            return False
     lo, hi = spec.closed_range                 # the node's own: the descriptor range is the check
     return lo <= value <= hi
 
 
 # checks between parameters, not expressible as a range: (gamma + 1/2)^2 / 4 <= beta, the disc
 # on an interior node and the crack in an element of the shaft, leave <= decide <= enter,
-# burst_min_order < burst_max_order (at the defaults of the others, one bound is refused)
+# burst_min_order < burst_max_order, k_ab < k_bc < k_cd, n_min_rpm < n_max_rpm (at the defaults of the
+# others, one bound is refused)
 _CROSS = {"integration.beta", "integration.gamma", "shaft.n_elements", "disc.node", "crack.element",
           "detector.decide", "detector.enter", "detector.leave",
-          "detector.features.burst_max_order", "detector.features.burst_min_order"}
+          "detector.features.burst_max_order", "detector.features.burst_min_order",
+          "zones.k_ab", "zones.k_bc", "zones.k_cd", "zones.n_min_rpm", "zones.n_max_rpm"}
 
 
 def test_descriptor_ranges_are_exactly_the_accepted_values():
