@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.optimize import curve_fit
-from scipy.signal import chirp
+from scipy.signal import chirp, hilbert
 
 try:
     import hht_monitor_node  # noqa: F401
@@ -23,6 +23,8 @@ from hht_monitor_node.hht import (
     instantaneous_phase,
     interior_mask,
 )
+from hht_monitor_node.hht._analytic import mirror_pad
+from hht_monitor_node.hht.hilbert import amplitude_phase_frequency
 
 FS = 5270.4          # 360 samples per revolution at 14.64 Hz
 N = 1440             # four revolutions
@@ -97,6 +99,62 @@ def test_rows_are_transformed_independently():
     assert z.shape == x.shape and np.iscomplexobj(z)
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 64, 1439, 1440])
+def test_unpadded_analytic_signal_is_scipys(n):
+    x = np.random.default_rng(n).standard_normal((3, n))
+    np.testing.assert_allclose(analytic_signal(x, pad="none"), hilbert(x, axis=-1), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("vertex", [37.0, 37.5, 36.6])
+def test_mirror_padding_continues_a_cosine_about_its_extrema(vertex):
+    """A cosine is even about each extremum: the padding is the cosine itself, before the first and after
+    the last extremum, whether the vertex is on a sample (reflection about it), half-way between two
+    (about the half sample) or nearer one of them (about that sample: off by the vertex's offset)."""
+    n, m, period = 400, 200, 90.0
+    t = np.arange(-m, n + m, dtype=float)
+    x = np.cos(2 * np.pi * (t - vertex) / period)
+    out = np.empty((1, n + 2 * m))
+    mirror_pad(x[None, m:m + n].copy(), m, out)
+    last = vertex + period * np.floor((n - 2 - vertex) / period)          # the last maximum in the window
+    axis_l = np.round(2 * vertex) / 2 if abs(vertex - np.round(vertex)) > 0.25 else np.round(vertex)
+    axis_r = np.round(2 * last) / 2 if abs(last - np.round(last)) > 0.25 else np.round(last)
+    want_l = np.cos(2 * np.pi * (2 * axis_l - t[:m] - vertex) / period)
+    want_r = np.cos(2 * np.pi * (2 * axis_r - t[m + n:] - vertex) / period)
+    np.testing.assert_allclose(out[0, :m], want_l, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out[0, m + n:], want_r, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(out[0, m:m + n], x[m:m + n])
+    if vertex == 37.0:
+        np.testing.assert_allclose(out[0], x, rtol=0, atol=1e-12)
+
+
+def test_a_pad_longer_than_a_ramp_reflects_again_as_numpy_pad():
+    x = np.linspace(0.0, 1.0, 7) ** 2                      # no extremum: about the end samples
+    out = np.empty((1, 7 + 2 * 20))
+    mirror_pad(x[None, :].copy(), 20, out)
+    np.testing.assert_array_equal(out[0], np.pad(x, 20, mode="reflect"))
+
+
+def test_phase_and_frequency_are_numpys_unwrap_and_gradient():
+    rng = np.random.default_rng(11)
+    z = np.exp(1j * np.cumsum(rng.uniform(-4.0, 4.0, (3, 500)), axis=1)) * rng.uniform(0.1, 2.0, (3, 500))
+    z[0, 10] = 0.0                                         # arg 0 there, jumps on both sides
+    fs = 1234.5
+    theta = np.unwrap(np.angle(z), axis=-1)
+    np.testing.assert_allclose(instantaneous_phase(z), theta, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(instantaneous_frequency(z, fs), np.gradient(theta, axis=-1) * fs / (2 * np.pi),
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(instantaneous_frequency(z[0, :1], fs), [0.0])
+
+
+def test_one_pass_equals_the_three_functions():
+    x = np.vstack([np.sin(2 * np.pi * 95.5 * T + 0.2), np.cos(2 * np.pi * 14.64 * T) * (1 + 0.2 * T)])
+    z = analytic_signal(x)
+    a, ph, f = amplitude_phase_frequency(x, FS)
+    np.testing.assert_allclose(a, instantaneous_amplitude(z), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ph, instantaneous_phase(z), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(f, instantaneous_frequency(z, FS), rtol=0, atol=1e-9)
+
+
 def test_interior_mask():
     m = interior_mask(100, 10)
     assert m.sum() == 80 and not m[:10].any() and not m[90:].any() and m[10:90].all()
@@ -108,6 +166,8 @@ def test_interior_mask():
     (lambda: analytic_signal(np.ones(10), pad="zero"), "pad"),
     (lambda: instantaneous_frequency(np.ones(10, complex), 0.0), "fs"),
     (lambda: instantaneous_frequency(np.ones(10, complex), -1.0), "fs"),
+    (lambda: instantaneous_phase(np.ones((2, 0), complex)), "z"),
+    (lambda: amplitude_phase_frequency(np.ones((2, 10)), 100.0, pad_len=0), "pad_len"),
     (lambda: interior_mask(10, -1), "edge"),
     (lambda: hht(np.r_[np.ones(5), np.nan], 100.0), "signal"),
     (lambda: hht([], 100.0), "signal"),

@@ -9,7 +9,6 @@ Modules: ``emd`` (decomposition), ``hilbert`` (instantaneous amplitude, phase,
 frequency, end treatment), ``spectrum`` (HHS, marginal, FFT orders),
 ``transform`` (``hht`` and ``HHTResult``).
 """
-from ._spline import warmup
 from .emd import DEFAULT_MAX_SIFTS, DEFAULT_S_NUMBER, METHODS, SPLINE_KINDS, emd
 from .hilbert import (
                       DEFAULT_EDGE_FRACTION,
@@ -32,7 +31,7 @@ from .spectrum import (
                       order_label,
                       spectral_peaks,
 )
-from .transform import HHTResult, hht
+from .transform import HHTResult, hht, warmup
 
 __all__ = [
     "emd", "METHODS", "SPLINE_KINDS", "DEFAULT_S_NUMBER", "DEFAULT_MAX_SIFTS",

@@ -14,10 +14,14 @@ result does not depend on the units (metres, radians). The default stop is the
 S-number criterion (Huang et al. 2003): an IMF is accepted once the numbers of
 extrema and zero crossings differ by at most one for ``s_number`` consecutive
 sifts, with at most ``max_sifts`` sifts per IMF. ``s_number=None`` selects
-PyEMD's Cauchy-type thresholds instead. The "cubic" envelopes are by default
-evaluated by a compiled twin of ``scipy.interpolate.CubicSpline``
-(:mod:`._spline`, same spline to rounding); everything else is PyEMD's. See
-``docs/hht.md`` for the speed and accuracy trade-off behind the defaults.
+PyEMD's Cauchy-type thresholds instead. With the S-number stop and "cubic"
+envelopes (the defaults) the decomposition runs by default (``fast_spline=True``)
+in a compiled twin of PyEMD's sifting (:mod:`._sift`: the same extrema, end
+mirroring, stop rule and end test, the envelopes by a twin of
+``scipy.interpolate.CubicSpline``, :mod:`._spline`), so the IMFs are PyEMD's to
+rounding; the few windows the kernel does not cover go to PyEMD itself. See
+``docs/hht.md`` for the speed and accuracy trade-off behind the defaults and for
+where the time goes.
 
 Methods: ``"emd"`` (plain, default), ``"eemd"`` (Wu & Huang 2009),
 ``"ceemdan"`` (Torres et al. 2011) and ``"mask"``: masked sifting (Deering & Kaiser
@@ -36,6 +40,7 @@ import numpy as np
 from PyEMD import CEEMDAN, EEMD, EMD
 
 from ._checks import check_positive_int, check_signal
+from ._sift import sift_emd
 from ._spline import cubic_not_a_knot
 
 __all__ = ["emd", "METHODS", "SPLINE_KINDS", "DEFAULT_S_NUMBER", "DEFAULT_MAX_SIFTS", "MASK_ORDERS",
@@ -64,7 +69,32 @@ DEFAULT_MAX_SIFTS = 8
 
 
 class _FastSplineEMD(EMD):
-    """PyEMD's EMD with its "cubic" envelope evaluated by a compiled twin of CubicSpline."""
+    """PyEMD's EMD, compiled: the S-number sifting with cubic envelopes by :func:`._sift.sift_emd`,
+    any other "cubic" envelope by the compiled twin of CubicSpline."""
+
+    def decompose(self, S: np.ndarray, max_imf: int = -1) -> np.ndarray:
+        """The IMFs of ``PyEMD.EMD.emd(S, max_imf=max_imf)`` without the residue row (``self.imfs``;
+        ``self.residue`` as PyEMD sets it)."""
+        out = None
+        if (self.spline_kind == "cubic" and self.FIXE == 0 and self.FIXE_H > 0 and self.nbsym == 2
+                and self.extrema_detection == "simple" and S.dtype == np.float64 and S.ndim == 1):
+            out = sift_emd(np.ascontiguousarray(S), max_imf=max_imf, s_number=self.FIXE_H,
+                           max_iteration=self.MAX_ITERATION, range_thr=self.range_thr,
+                           total_power_thr=self.total_power_thr)
+        if out is None:
+            super().emd(S, None, max_imf=max_imf)
+        else:
+            self.imfs, self.residue = out, S - np.sum(out, axis=0)
+        return self.imfs
+
+    def emd(self, S, T=None, max_imf: int = -1):
+        """``PyEMD.EMD.emd``: the IMFs, and the residue as a last row unless it is zero (what EEMD and
+        CEEMDAN call per trial)."""
+        S = np.asarray(S)
+        if T is not None and len(T) != len(S):
+            return super().emd(S, T, max_imf=max_imf)
+        imfs = self.decompose(S, max_imf)
+        return imfs if np.allclose(self.residue, 0) else np.vstack((imfs, self.residue))
 
     def spline_points(self, T, extrema):
         if self.spline_kind == "cubic" and extrema.shape[1] > 3:
@@ -150,8 +180,11 @@ def emd(signal, *, method: str = "emd", max_imf: int = -1, spline_kind: str = "c
     base = _pyemd(spline_kind, s_number, max_sifts, bool(fast_spline))
     t = np.arange(n, dtype=np.float64)
     if method == "emd":
-        base.emd(s, t, max_imf=max_imf)
-        imfs, _ = base.get_imfs_and_residue()
+        if fast_spline:
+            imfs = base.decompose(s, max_imf)
+        else:
+            base.emd(s, t, max_imf=max_imf)
+            imfs, _ = base.get_imfs_and_residue()
     elif method == "mask":
         import emd as emd_pkg
         imfs = np.asarray(emd_pkg.sift.mask_sift(s, mask_freqs=mf, max_imfs=mf.size, verbose="CRITICAL")).T

@@ -5,8 +5,12 @@ For each IMF c(t) the analytic signal is (Huang et al. 1998)::
     H[c](t) = (1 / pi) P.V. integral c(s) / (t - s) ds
     z(t) = c(t) + j H[c](t) = a(t) exp(j theta(t)),    f(t) = (1 / 2 pi) d theta / dt
 
-computed with :func:`scipy.signal.hilbert` (FFT, so the window is treated as one
-period of a periodic signal).
+computed by the FFT as :func:`scipy.signal.hilbert` does (so the window is treated
+as one period of a periodic signal), with the real FFT: the real part is the IMF
+itself, the imaginary part the inverse real FFT of -j times its positive
+frequencies (:mod:`._analytic`, with the padding and the amplitude / phase / IF
+kernels). :func:`amplitude_phase_frequency` gives all three of a set of IMFs in
+one pass (what :func:`~hht_monitor_node.hht.hht` uses).
 
 Window ends. ``pad="mirror"`` (default) extends each IMF before the transform by
 even reflection about its first and last local extremum, the same end treatment
@@ -26,45 +30,42 @@ Either way the first and last few periods are less reliable than the middle:
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import hilbert
+import scipy.fft as sp_fft
 
+from ._analytic import mirror_pad, polar, quadrature
 from ._checks import check_rate
 
-__all__ = ["PAD_MODES", "analytic_signal", "instantaneous_amplitude", "instantaneous_phase",
-           "instantaneous_frequency", "interior_mask", "DEFAULT_EDGE_FRACTION"]
+__all__ = ["PAD_MODES", "analytic_signal", "amplitude_phase_frequency", "instantaneous_amplitude",
+           "instantaneous_phase", "instantaneous_frequency", "interior_mask", "DEFAULT_EDGE_FRACTION"]
 
 PAD_MODES = ("mirror", "none")
 DEFAULT_EDGE_FRACTION = 0.10
 
 
-def _extrema(x: np.ndarray) -> np.ndarray:
-    d = np.diff(x)
-    return np.nonzero((d[:-1] > 0) & (d[1:] <= 0) | (d[:-1] < 0) & (d[1:] >= 0))[0] + 1
+def _analytic_parts(rows: np.ndarray, pad: str, pad_len: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Real and imaginary part of the analytic signal of each row of ``rows`` (k, n): the rows themselves
+    and their Hilbert transform, by the FFT (of the mirror-padded rows, the padding cut off again)."""
+    k, n = rows.shape
+    m = 0
+    if pad == "mirror" and n >= 4:
+        m = n // 2 if pad_len is None else int(pad_len)
+        if m < 1:
+            raise ValueError(f"pad_len = {pad_len!r} is invalid: allowed an integer >= 1")
+    if m:
+        padded = np.empty((k, n + 2 * m))
+        mirror_pad(rows, m, padded)
+    else:
+        padded = rows
+    spec = sp_fft.rfft(padded, axis=-1)
+    quadrature(spec, padded.shape[1])
+    return rows, sp_fft.irfft(spec, n=padded.shape[1], axis=-1, overwrite_x=True)[:, m:m + n]
 
 
-def _vertex_offset(x: np.ndarray, e: int) -> float:
-    """Sub-sample offset of the parabola through x[e-1], x[e], x[e+1]."""
-    den = x[e - 1] - 2.0 * x[e] + x[e + 1]
-    return 0.0 if den == 0.0 else 0.5 * (x[e - 1] - x[e + 1]) / den
-
-
-def _reflect(x: np.ndarray, e: int, m: int, left: bool) -> np.ndarray:
-    """m samples continuing x past one end by reflection about extremum e."""
-    d = _vertex_offset(x, e)
-    if left:
-        mode, start = ("reflect", e) if abs(d) <= 0.25 else ("symmetric", e if d < 0 else e + 1)
-        core = x[start:]
-        return np.pad(core, (start + m, 0), mode=mode)[:m]
-    mode, stop = ("reflect", e + 1) if abs(d) <= 0.25 else ("symmetric", e + 1 if d > 0 else e)
-    core = x[:stop]
-    return np.pad(core, (0, x.size - stop + m), mode=mode)[-m:]
-
-
-def _mirror_pad(x: np.ndarray, m: int) -> np.ndarray:
-    ext = _extrema(x)
-    if ext.size < 2:
-        return np.pad(x, m, mode="reflect")
-    return np.concatenate((_reflect(x, int(ext[0]), m, True), x, _reflect(x, int(ext[-1]), m, False)))
+def _rows(x, name: str = "x") -> np.ndarray:
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim not in (1, 2) or a.shape[-1] < 1:
+        raise ValueError(f"{name} has shape {a.shape}: allowed (n,) or (k, n) with n >= 1")
+    return np.ascontiguousarray(np.atleast_2d(a))
 
 
 def analytic_signal(x, pad: str = "mirror", pad_len: int | None = None) -> np.ndarray:
@@ -83,20 +84,26 @@ def analytic_signal(x, pad: str = "mirror", pad_len: int | None = None) -> np.nd
     z : ndarray, complex, same shape as ``x``
     """
     a = np.asarray(x, dtype=np.float64)
-    if a.ndim not in (1, 2) or a.shape[-1] < 1:
-        raise ValueError(f"x has shape {a.shape}: allowed (n,) or (k, n) with n >= 1")
+    rows = _rows(a)
     if pad not in PAD_MODES:
         raise ValueError(f"pad = {pad!r} is invalid: allowed one of {', '.join(PAD_MODES)}")
-    rows = np.atleast_2d(a)
-    n = rows.shape[1]
-    if pad == "none" or n < 4:
-        return hilbert(a, axis=-1)
-    m = n // 2 if pad_len is None else int(pad_len)
-    if m < 1:
-        raise ValueError(f"pad_len = {pad_len!r} is invalid: allowed an integer >= 1")
-    padded = np.stack([_mirror_pad(r, m) for r in rows])
-    z = hilbert(padded, axis=-1)[:, m:m + n]
-    return z.reshape(a.shape)
+    re, im = _analytic_parts(rows, pad, pad_len)
+    return (re + 1j * im).reshape(a.shape)
+
+
+def amplitude_phase_frequency(x, fs: float, pad: str = "mirror", pad_len: int | None = None
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Instantaneous amplitude, phase (rad) and frequency (Hz) of each row of ``x`` (k, n): those of
+    :func:`analytic_signal` by :func:`instantaneous_amplitude`, :func:`instantaneous_phase` and
+    :func:`instantaneous_frequency`, in one pass."""
+    fs = check_rate(fs, "fs")
+    rows = _rows(x)
+    if pad not in PAD_MODES:
+        raise ValueError(f"pad = {pad!r} is invalid: allowed one of {', '.join(PAD_MODES)}")
+    re, im = _analytic_parts(rows, pad, pad_len)
+    amp, ph, freq = np.empty_like(rows), np.empty_like(rows), np.empty_like(rows)
+    polar(re, im, fs / (2.0 * np.pi), amp, ph, freq)
+    return amp, ph, freq
 
 
 def instantaneous_amplitude(z: np.ndarray) -> np.ndarray:
@@ -104,9 +111,20 @@ def instantaneous_amplitude(z: np.ndarray) -> np.ndarray:
     return np.abs(z)
 
 
+def _polar(z, c: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    z = np.asarray(z)
+    if z.ndim == 0 or z.shape[-1] == 0:
+        raise ValueError(f"z has shape {z.shape}: allowed (n,) or (k, n) with n >= 1")
+    rows = z.reshape(-1, z.shape[-1])
+    re, im = np.ascontiguousarray(rows.real, dtype=np.float64), np.ascontiguousarray(rows.imag, dtype=np.float64)
+    out = [np.empty_like(re) for _ in range(3)]
+    polar(re, im, c, *out)
+    return tuple(o.reshape(z.shape) for o in out)
+
+
 def instantaneous_phase(z: np.ndarray) -> np.ndarray:
-    """theta(t) = unwrapped arg z(t), radians."""
-    return np.unwrap(np.angle(z), axis=-1)
+    """theta(t) = unwrapped arg z(t), radians (``numpy.unwrap`` of ``numpy.angle``)."""
+    return _polar(z, 1.0)[1]
 
 
 def instantaneous_frequency(z: np.ndarray, fs: float) -> np.ndarray:
@@ -116,10 +134,7 @@ def instantaneous_frequency(z: np.ndarray, fs: float) -> np.ndarray:
     not monocomponent (a riding wave); they are returned as computed.
     """
     fs = check_rate(fs, "fs")
-    theta = instantaneous_phase(z)
-    if theta.shape[-1] < 2:
-        return np.zeros_like(theta)
-    return np.gradient(theta, axis=-1) * (fs / (2.0 * np.pi))
+    return _polar(z, fs / (2.0 * np.pi))[2]
 
 
 def interior_mask(n: int, edge: int | None = None) -> np.ndarray:

@@ -102,9 +102,8 @@ def hilbert_spectrum(amplitude, frequency, fs: float, *, f_max: float | None = N
         fb = np.floor((f - f_min) / (f_max - f_min) * n_freq)
     tb = np.broadcast_to(np.arange(n) // time_bin, f.shape)
     ok = np.isfinite(fb) & (fb >= 0) & (fb < n_freq) & (f >= 0.0)
-    fb = np.where(ok, fb, 0).astype(np.int64)
-    energy = np.zeros((n_t, n_freq))
-    np.add.at(energy, (tb[ok], fb[ok]), e[ok])
+    cell = tb[ok] * n_freq + fb[ok].astype(np.int64)          # row-major: summed in np.add.at's order
+    energy = np.bincount(cell, weights=e[ok], minlength=n_t * n_freq).reshape(n_t, n_freq)
     centres = (np.arange(n_t) * time_bin + 0.5 * (min(time_bin, n) - 1)) / fs
     return HilbertSpectrum(energy=energy, time_s=centres, freq_edges_hz=edges, fs=fs)
 

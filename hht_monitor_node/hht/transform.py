@@ -14,16 +14,10 @@ import numpy as np
 
 from ._checks import check_rate, check_signal
 from .emd import DEFAULT_MAX_SIFTS, DEFAULT_S_NUMBER, emd
-from .hilbert import (
-    analytic_signal,
-    instantaneous_amplitude,
-    instantaneous_frequency,
-    instantaneous_phase,
-    interior_mask,
-)
+from .hilbert import amplitude_phase_frequency, interior_mask
 from .spectrum import HilbertSpectrum, hilbert_spectrum
 
-__all__ = ["HHTResult", "hht"]
+__all__ = ["HHTResult", "hht", "warmup"]
 
 
 @dataclass(frozen=True)
@@ -93,9 +87,14 @@ def hht(signal, fs: float, *, method: str = "emd", pad: str = "mirror", edge: in
                         noise_width=noise_width, epsilon=epsilon, seed=seed, mask_freqs=mask_freqs)
     mask = interior_mask(x.size, edge)
     if imfs.shape[0]:
-        z = analytic_signal(imfs, pad=pad)
-        amp, ph, freq = instantaneous_amplitude(z), instantaneous_phase(z), instantaneous_frequency(z, fs)
+        amp, ph, freq = amplitude_phase_frequency(imfs, fs, pad=pad)
     else:
         amp = ph = freq = np.zeros((0, x.size))
     return HHTResult(signal=x, fs=fs, imfs=imfs, residue=residue, amplitude=amp, phase=ph,
                      frequency=freq, interior=mask)
+
+
+def warmup() -> None:
+    """Load (or compile) the compiled kernels now, so the first window is not slow."""
+    x = np.arange(256.0)
+    hht(np.sin(x / 5.0) + 0.3 * np.sin(x / 1.7), 1.0)

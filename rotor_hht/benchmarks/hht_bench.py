@@ -3,9 +3,17 @@
 :func:`bench_hht` times :func:`~hht_monitor_node.hht.hht` on the lateral and the
 torsional channel of one window, on one core, and reports the median and the
 headroom ``window duration / compute time`` (a window of four revolutions at
-14.64 Hz lasts 0.273 s). The default window is :func:`paper_like_window`, a
-synthetic stand-in for the crack + rub case, so the figure does not depend on
-the simulator; ``source="sim"`` times a window from the simulator instead.
+14.64 Hz lasts 0.273 s; target <= 2 ms). The default window is
+:func:`paper_like_window`, a synthetic stand-in for the crack + rub case, so the
+figure does not depend on the simulator; ``source="sim"`` times a window from the
+simulator instead.
+
+``stages_median_ms`` splits one window's time (both channels, each stage timed on
+its own after the main loop, medians): ``emd`` (the decomposition with its input
+checks and scaling), ``hilbert`` (mirror padding, FFT, amplitude / phase / IF),
+``rest`` (what ``hht`` adds: the interior mask, the result), and beside it ``hhs``,
+the Hilbert spectrum the monitor draws of the lateral channel per window (not in
+the median). ``docs/hht.md`` (Speed) says where the time goes inside the stages.
 """
 from __future__ import annotations
 
@@ -15,13 +23,17 @@ import time
 
 import numpy as np
 
-from hht_monitor_node.hht import DEFAULT_MAX_SIFTS, DEFAULT_S_NUMBER, hht
+from hht_monitor_node.hht import DEFAULT_MAX_SIFTS, DEFAULT_S_NUMBER, emd, hht
+from hht_monitor_node.hht.hilbert import amplitude_phase_frequency
 
 __all__ = ["paper_like_window", "sim_window", "bench_hht", "pin_single_core"]
 
 SPEED_HZ = 14.64
 FS_HZ = 360.0 * SPEED_HZ
 WINDOW = 1440
+TARGET_MS = 2.0
+#: the monitor's HHS image (pipeline defaults): up to 20X, 100 frequency bins, 8 samples a time bin
+HHS = {"max_order": 20.0, "n_freq": 100, "time_bin": 8}
 
 
 def paper_like_window(noise: float = 1e-3, seed: int = 0) -> dict:
@@ -77,12 +89,45 @@ def pin_single_core(cpu: int | None = 0) -> str:
     return ", ".join(done) or "not pinned"
 
 
+def _median_ms(fn, repeats: int) -> float:
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts)) * 1e3
+
+
+def stage_times(window: dict, repeats: int, **hht_options) -> dict:
+    """Median ms per window of the stages of :func:`hht` (both channels) and of the lateral HHS."""
+    fs = float(window["sample_rate_hz"])
+    chans = ("lateral_y_m", "torsional_rad")
+    emd_opts = {k: v for k, v in hht_options.items() if k not in ("pad", "edge")}
+    pad = hht_options.get("pad", "mirror")
+    out = {"emd": 0.0, "hilbert": 0.0, "rest": 0.0}
+    for c in chans:
+        x = window[c]
+        imfs, _ = emd(x, **emd_opts)
+        t_emd = _median_ms(lambda: emd(x, **emd_opts), repeats)
+        t_hil = _median_ms(lambda: amplitude_phase_frequency(imfs, fs, pad=pad), repeats) if imfs.shape[0] else 0.0
+        t_all = _median_ms(lambda: hht(x, fs, **hht_options), repeats)
+        out["emd"] += t_emd
+        out["hilbert"] += t_hil
+        out["rest"] += max(0.0, t_all - t_emd - t_hil)
+    r = hht(window[chans[0]], fs, **hht_options)
+    f_max = min(HHS["max_order"] * float(window.get("speed_hz", SPEED_HZ)), fs / 2)
+    out["hhs"] = _median_ms(lambda: r.spectrum(f_max=f_max, n_freq=HHS["n_freq"], time_bin=HHS["time_bin"]),
+                            repeats)
+    return {k: round(v, 3) for k, v in out.items()}
+
+
 def bench_hht(repeats: int = 50, *, window: dict | None = None, source: str = "synthetic",
               cpu: int | None = 0, **hht_options) -> dict:
     """Median wall time of ``hht`` on the lateral plus torsional channel of one window.
 
     Returns a dict with ``median_ms``, ``p90_ms``, ``min_ms``, per-channel medians and
-    IMF counts, ``window_s``, ``headroom`` (window_s / median), the settings and the machine.
+    IMF counts, ``window_s``, ``headroom`` (window_s / median), ``stages_median_ms`` (module
+    notes), the settings and the machine.
     """
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
         raise ValueError(f"repeats = {repeats!r} is invalid: allowed an integer >= 1")
@@ -118,7 +163,8 @@ def bench_hht(repeats: int = 50, *, window: dict | None = None, source: str = "s
         "per_channel_median_ms": {c: round(float(np.median(per[c])) * 1e3, 3) for c in chans},
         "n_imf": {c: hht(window[c], fs, **hht_options).n_imf for c in chans},
         "window_samples": len(window[chans[0]]), "window_s": round(window_s, 5),
-        "headroom": round(window_s / (med * 1e-3), 1), "target_ms": 10.0,
+        "headroom": round(window_s / (med * 1e-3), 1), "target_ms": TARGET_MS,
+        "stages_median_ms": stage_times(window, repeats, **hht_options),
         "source": source, "settings": opts, "pinning": pinned,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
     }
