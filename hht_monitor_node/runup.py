@@ -31,7 +31,7 @@ import numpy as np
 
 from msgs_util.errors import fail
 
-from .order_tracking import (
+from .orders import (
     CHANNEL_NAMES,
     DEFAULT_ORDERS,
     OrderTrack,
@@ -191,6 +191,25 @@ NEGLIGIBLE = 1e-3
 RESONANCE_TOL = 0.06
 #: a residual component is reported when it exceeds this fraction of the channel's largest order
 NON_SYNC_THRESHOLD = 0.02
+#: a 1X maximum is a resonance (a critical speed) only when the 1X phase turns through it: by at least this
+#: much between the speeds where the amplitude is down to 1/sqrt(2) of the peak on either side (one mode
+#: turns by 90 deg there, 180 through the whole resonance); a maximum the stator sets does not turn
+RESONANCE_PHASE_DEG = 60.0
+
+
+def phase_turn_deg(speed_hz, amplitude, phase_deg, s_hz: float) -> float:
+    """How far (deg) an order's phase turns across its local peak at speed ``s_hz``: between the nearest
+    blocks on either side, in speed, where the amplitude is below 1/sqrt(2) of the peak's (the run's first
+    or last block where it never falls that low)."""
+    o = np.argsort(speed_hz)
+    sp, a, ph = np.asarray(speed_hz)[o], np.asarray(amplitude)[o], np.asarray(phase_deg)[o]
+    j = int(np.argmin(np.abs(sp - s_hz)))
+    low = a < a[j] / np.sqrt(2.0)
+    left = np.flatnonzero(low[:j])
+    right = np.flatnonzero(low[j + 1:])
+    i0 = int(left[-1]) if left.size else 0
+    i1 = j + 1 + int(right[0]) if right.size else sp.size - 1
+    return float(abs(ph[i1] - ph[i0]))
 
 
 def _classify(tr: OrderTrack, c: str, free_hz: list, criticals) -> tuple[dict, dict, dict]:
@@ -211,7 +230,12 @@ def _classify(tr: OrderTrack, c: str, free_hz: list, criticals) -> tuple[dict, d
     pk = tr.peaks(c)
     crit = {}
     p1 = pk.get("1X")
-    if lateral and p1 is not None and not p1["at_edge"] and float(np.max(amp[:, tr.index(1.0)])) >= NEGLIGIBLE * top:
+    i1 = tr.index(1.0)
+
+    def turn(s_hz: float) -> float:
+        return phase_turn_deg(sp, amp[:, i1], tr.phase_deg[c][:, i1], s_hz)
+    if (lateral and p1 is not None and not p1["at_edge"] and float(np.max(amp[:, i1])) >= NEGLIGIBLE * top
+            and turn(p1["speed_hz"]) >= RESONANCE_PHASE_DEG):
         crit["1X resonance"] = p1["speed_hz"]
     for f in free_hz:
         crit[f"free vibration {f:.2f} Hz"] = f
@@ -221,6 +245,10 @@ def _classify(tr: OrderTrack, c: str, free_hz: list, criticals) -> tuple[dict, d
     order_sp = np.argsort(sp)
 
     def what(k: float, s_hz: float) -> str:
+        if k == 1.0 and lateral and turn(s_hz) < RESONANCE_PHASE_DEG:
+            return (f"the largest 1X here, not a resonance: its phase turns by {turn(s_hz):.0f} deg across it "
+                    f"(a critical speed turns by about 90 deg between the half-power points; >= "
+                    f"{RESONANCE_PHASE_DEG:g} deg counts), e.g. a stator holding the orbit")
         for name0, f_c in crit.items():
             name = name0 if "Hz" in name0 else f"{name0} at {f_c:.2f} Hz"
             if abs(k * s_hz / f_c - 1.0) < RESONANCE_TOL:
@@ -342,7 +370,8 @@ def analyze_runup(rec: dict, out_dir=None, *, revs: int = 2, points_per_rev: int
                                  "points": tr.n, "point": "one per revolution", "amplitude": "0-peak",
                                  "phase": "deg to the keyphasor, a lag, in (-360, 0]",
                                  "negligible": f"an order below {NEGLIGIBLE:g} of the channel's largest",
-                                 "resonance_tolerance": RESONANCE_TOL},
+                                 "resonance_tolerance": RESONANCE_TOL,
+                                 "resonance_phase_turn_deg": RESONANCE_PHASE_DEG},
               "peaks": {}, "resonances": {}, "critical_speeds_hz": {}, "non_synchronous": {}, "figures": []}
     for c in chans:
         name, unit, micro = CHANNEL_NAMES[c]

@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pytest
 
-from hht_monitor_node.order_tracking import track_orders, window_orders, wrap_phase_deg
+from hht_monitor_node.orders import track_orders, window_orders, wrap_phase_deg
 from hht_monitor_node.vold_kalman import non_synchronous, track_orders_vk, vk_gain
 from hht_monitor_node.zones import ZoneLimits, assess, limits_from_params, zone_status, zone_track
 from rotor_sim_node.model.assembly import V, W, assemble
@@ -440,3 +440,21 @@ def test_runup_cli_npz_and_mcap(tmp_path, capsys):
     assert _run_cli(["runup", str(tmp_path / "none.npz"), "--out-dir", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err
     assert "none.npz" in err and "Traceback" not in err
+
+
+def test_a_resonance_turns_the_phase_and_a_held_maximum_does_not():
+    """phase_turn_deg on known curves: a single mode's frequency response H = 1 / (1 - r^2 + 2 i zeta r)
+    turns by 90 deg between its half-power points (tan of the phase = 2 zeta r / (1 - r^2) is -+1 there,
+    to first order in zeta), so it counts as a resonance (>= RESONANCE_PHASE_DEG); a maximum of the same
+    shape with a constant phase (what a stator holding the orbit gives) turns by 0 and does not."""
+    from hht_monitor_node.runup import RESONANCE_PHASE_DEG, phase_turn_deg
+    f_c, zeta = 43.9, 0.02
+    sp = np.linspace(30.0, 60.0, 3001)
+    r = sp / f_c
+    h = 1.0 / (1.0 - r * r + 2j * zeta * r)
+    ph = np.degrees(np.unwrap(np.angle(h)))
+    turn = phase_turn_deg(sp, np.abs(h), ph, sp[np.argmax(np.abs(h))])
+    assert turn == pytest.approx(90.0, abs=2.0) and turn >= RESONANCE_PHASE_DEG
+    assert phase_turn_deg(sp, np.abs(h), np.full(sp.size, -40.0), f_c) == 0.0
+    shuffled = np.random.default_rng(3).permutation(sp.size)           # blocks in any speed order
+    assert phase_turn_deg(sp[shuffled], np.abs(h)[shuffled], ph[shuffled], f_c) == pytest.approx(turn)
