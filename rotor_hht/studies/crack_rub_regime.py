@@ -106,7 +106,7 @@ CRACK_RUB_MAPS = {
     "crack_rub_offset_zeta_rayleigh": lambda: _cr("rub.offset_y_m", OFFSETS, "damping.ratio", ZETAS_WIDE),
     "crack_rub_offset_zeta_modal": lambda: _cr("rub.offset_y_m", OFFSETS, "damping.ratio", rr.ZETAS,
                                                fixed={"damping.form": "modal"}),
-    # contact damping x offset at the preset's 0.35 % and at 2 %
+    # contact damping x offset at the light preset's 0.35 % and at 2 %
     "crack_rub_offset_cs_z035": lambda: _cr("rub.offset_y_m", OFFSETS, "rub.contact_damping_n_s_m", rr.CS,
                                             fixed={"damping.ratio": 0.0035}),
     "crack_rub_offset_cs_z2": lambda: _cr("rub.offset_y_m", OFFSETS, "rub.contact_damping_n_s_m", rr.CS,

@@ -13,7 +13,7 @@ Each case draws, from its own generator ``numpy.random.default_rng([seed, index]
 * its first bending critical f_c and first torsional f_t from the modal analysis of the
   uncracked rotor at standstill (:func:`rotor_sim_node.model.modal.natural_frequencies`);
   Rayleigh damping 2 % at f_c and f_t of *this* rotor, lateral and torsional alike (not the paper
-  preset's 0.35 % / 2 %: the space spans rotors, not the paper's period-2 rub);
+  preset's 3.3 % / 2 %: the space spans rotors, not the paper's rub regimes);
 * speed U(0.2, 0.45) x f_c;
 * crack: none, or a breathing crack of depth a/d U(0.1, 0.45) next to the disc;
 * unbalance: the paper's eccentricity 1.0597e-5 m x 10^U(log 0.3, log 3) (0.3x-3x);
