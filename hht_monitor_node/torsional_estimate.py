@@ -10,7 +10,8 @@ so the free decay gives its frequency (and damping) directly. Two estimators:
 ``ring_down``
     The torsional signal without its low orders (mean and every order below
     ``min_order`` = 2.5X, projected out on the shaft angle), its analytic signal
-    (``scipy.signal.hilbert``), the envelope smoothed over 1/8 revolution. Every stretch
+    (FFT, no end padding: :func:`~hht_monitor_node.hht.hilbert.amplitude_phase_frequency`),
+    the envelope smoothed over 1/8 revolution. Every stretch
     at least 1/8 revolution long over which the log-envelope falls is a free decay:
     a least-squares line through the unwrapped phase gives ``omega_d``, one through the
     log-envelope ``sigma``; ``omega_n = sqrt(omega_d^2 + sigma^2)``,
@@ -44,10 +45,12 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numba as nb
 import numpy as np
+from numba import types as nt
 from scipy.ndimage import uniform_filter1d
-from scipy.signal import hilbert
 
+from .hht.hilbert import amplitude_phase_frequency
 from .orders import OrderBasis, OrderSpectrum, order_spectrum, phasors, remove_orders
 
 __all__ = ["TorsionalEstimate", "ring_down", "order_peak", "estimate_torsional_frequency", "MIN_ORDER"]
@@ -83,6 +86,46 @@ class TorsionalEstimate:
         return asdict(self)
 
 
+@nb.njit(nt.int64(nt.boolean[::1], nt.int64, nt.float64, nt.float64, nt.float64[::1], nt.float64[::1],
+                  nt.float64[::1], nt.float64[:, ::1]), cache=True, fastmath=False)
+def _decays(falling, m, min_len, fs, ph, la, a, out):
+    """The free decays: each run of ``falling`` samples in ``[m, n - m)`` at least ``min_len`` long
+    whose least-squares phase slope is > 0 and log-envelope slope <= 0; ``out[:, i]`` = (natural
+    frequency Hz, damping ratio, energy) of the i-th; returns their count."""
+    n = falling.size
+    k = 0
+    i = m
+    while i < n - m:
+        if not falling[i]:
+            i += 1
+            continue
+        j = i
+        while j < n - m and falling[j]:
+            j += 1
+        if j - i >= min_len:
+            tm = 0.0
+            for q in range(i, j):
+                tm += q / fs
+            tm /= j - i
+            d = sp = sl = e = 0.0
+            for q in range(i, j):
+                tt = q / fs - tm
+                d += tt * tt
+                sp += tt * ph[q]
+                sl += tt * la[q]
+                e += a[q] * a[q]
+            wd = sp / d                                   # least-squares slopes
+            sig = -sl / d
+            if wd > 0 and sig >= 0:
+                wn = math.hypot(wd, sig)
+                out[0, k] = wn / (2 * math.pi)
+                out[1, k] = sig / wn
+                out[2, k] = e
+                k += 1
+        i = j
+    return k
+
+
 def ring_down(torsional, fs: float, f_rot: float, theta, *, min_order: float = MIN_ORDER, n_rev: int = 4,
               phasor_rows: np.ndarray | None = None) -> tuple[float, float, float, int]:
     """``(frequency_hz, damping_ratio, agreement, decays)`` from the free decays of the torsional
@@ -93,8 +136,13 @@ def ring_down(torsional, fs: float, f_rot: float, theta, *, min_order: float = M
     if isinstance(phasor_rows, OrderBasis) and phasor_rows.n_bins >= n_low:
         c = x - float(np.mean(x))
         a = phasor_rows.coefficients(c)[:n_low]
-        E = phasors(theta, n_low, n_rev)
-        r = c - np.real(a @ np.conj(E))                   # the low orders are orthogonal over whole revolutions
+        if phasor_rows.uniform:                            # the orders are DFT bins: their sum by one FFT
+            spec = np.zeros(c.size // 2 + 1, dtype=np.complex128)
+            spec[1:n_low + 1] = a * (0.5 * c.size)
+            r = c - np.fft.irfft(spec, c.size)
+        else:
+            E = phasors(theta, n_low, n_rev)
+            r = c - np.real(a @ np.conj(E))               # the low orders are orthogonal over whole revolutions
     elif phasor_rows is not None and phasor_rows.shape[0] >= n_low:
         c = x - float(np.mean(x))
         E = phasor_rows[:n_low]
@@ -106,35 +154,16 @@ def ring_down(torsional, fs: float, f_rot: float, theta, *, min_order: float = M
     spr = fs / f_rot
     if not np.any(r):
         return math.nan, math.nan, 0.0, 0
-    z = hilbert(r)
-    a = np.abs(z)
-    ph = np.unwrap(np.angle(z))
+    amp, ph, _ = amplitude_phase_frequency(r[None, :], fs, pad="none")
+    a, ph = amp[0], ph[0]
     la = np.log(np.maximum(uniform_filter1d(a, max(3, int(spr / 8))), 1e-300))
     falling = np.gradient(la) < 0
     m = int(0.1 * n)                                  # keep clear of the window ends (Hilbert end effects)
-    idx = np.flatnonzero(falling[m:n - m]) + m
-    if idx.size == 0:
+    out = np.empty((3, n // 2 + 1))
+    k = _decays(falling, m, spr / 8, fs, ph, la, a, out)
+    if k == 0:
         return math.nan, math.nan, 0.0, 0
-    splits = np.flatnonzero(np.diff(idx) > 1) + 1
-    freqs, damp, wts = [], [], []
-    t = np.arange(n) / fs
-    for seg in np.split(idx, splits):
-        if seg.size < spr / 8:
-            continue
-        i, j = int(seg[0]), int(seg[-1]) + 1
-        tt = t[i:j] - t[i:j].mean()
-        d = float(tt @ tt)
-        wd = float(tt @ ph[i:j]) / d                      # least-squares slopes
-        sig = -float(tt @ la[i:j]) / d
-        if not (wd > 0 and sig >= 0):
-            continue
-        wn = math.hypot(wd, sig)
-        freqs.append(wn / (2 * math.pi))
-        damp.append(sig / wn)
-        wts.append(float(np.sum(a[i:j] ** 2)))
-    if not freqs:
-        return math.nan, math.nan, 0.0, 0
-    f, d, w = np.array(freqs), np.array(damp), np.array(wts)
+    f, d, w = out[0, :k], out[1, :k], out[2, :k]
     o = np.argsort(f)
     k = o[int(np.searchsorted(np.cumsum(w[o]) / w.sum(), 0.5))]
     near = np.abs(f / f[k] - 1.0) < 0.05

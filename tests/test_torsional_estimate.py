@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from hht_monitor_node.orders import order_spectrum, shaft_angle_rad
+from hht_monitor_node.orders import OrderBasis, order_spectrum, shaft_angle_rad
 from hht_monitor_node.torsional_estimate import estimate_torsional_frequency, order_peak, ring_down
 
 F_ROT = 14.64
@@ -37,6 +37,20 @@ def test_ring_down_of_a_kicked_mode(fn, zeta):
     f, z, agree, n = ring_down(x, FS, F_ROT, th)
     assert f == pytest.approx(fn, rel=0.005), (f, fn)
     assert zeta <= z <= 4 * zeta and agree > 0.7 and n >= 3       # damping: indicative (module notes)
+
+
+@pytest.mark.parametrize("jitter", [0.0, 1e-4])
+def test_the_monitors_order_basis_removes_the_low_orders_as_the_projection_does(jitter):
+    """With the window's OrderBasis (as the features pass it: on a uniform grid the low orders go by one
+    FFT, on a keyphasor grid with jitter by its phasors) the ring-down is that of the plain projection."""
+    x, th = _kicked_oscillator(95.35, 0.02, noise=0.03, tone=2.0)
+    th = th + jitter * np.sin(7.0 * th)
+    basis = OrderBasis(th, 4, 160)
+    assert basis.uniform == (jitter == 0.0)
+    got = ring_down(x, FS, F_ROT, th, phasor_rows=basis)
+    ref = ring_down(x, FS, F_ROT, th)
+    assert got[3] == ref[3] and got[0] == pytest.approx(95.35, rel=0.01)
+    np.testing.assert_allclose(got[:3], ref[:3], rtol=1e-9)
 
 
 def test_estimate_ignores_the_crack_like_low_orders():
