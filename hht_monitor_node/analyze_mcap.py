@@ -20,8 +20,9 @@ from msgs_util.topics import VIBRATION_TOPIC
 from .analysis import window_summary
 from .messages import json_safe
 from .offline import results_path, run_mcap
+from .orders import unwrap_angle_deg
 from .pipeline import WindowResult
-from .recordings import CHANNELS, unwrapped_deg
+from .recordings import CHANNELS
 from .results_mcap import write_results_mcap
 
 __all__ = ["analyze_mcap", "format_report"]
@@ -140,7 +141,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
                     label, unit = CHANNELS[c]
                     fp = out / f"{src.stem}_w{r.index}_{c}.png"
                     four_panel_figure(arrays[c], r.fs, r.f_rot, fp, unit=unit, result=h,
-                                      shaft_angle_deg=unwrapped_deg(arrays["shaft_angle_deg"]),
+                                      shaft_angle_deg=unwrap_angle_deg(arrays["shaft_angle_deg"]),
                                       title=f"{src.name}: {label} response, window {r.index} "
                                             f"(decision {r.decision})")
                     report["figures"].append(str(fp))

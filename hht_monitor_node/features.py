@@ -69,12 +69,12 @@ from msgs_util.errors import fail
 
 from .hht import hht
 from .hht._checks import check_rate, check_signal
-from .orders import OrderBasis, order_amplitudes, order_spectrum, shaft_angle_rad, whirl_components
+from .orders import OrderBasis, order_spectrum, shaft_angle_rad, whirl_components
 from .torsional_estimate import MIN_ORDER, estimate_torsional_frequency
 from .tunables import check_fields, tunable
 
 __all__ = ["FeatureConfig", "window_features", "compute_features", "invalid_features", "drop_torsional",
-           "order_amplitudes", "whirl_components", "FEATURE_KEYS", "LATERAL_KEYS", "ORBIT_KEYS", "TORSIONAL_KEYS",
+           "whirl_components", "FEATURE_KEYS", "LATERAL_KEYS", "ORBIT_KEYS", "TORSIONAL_KEYS",
            "HIGH_ORDER"]
 
 

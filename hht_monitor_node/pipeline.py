@@ -459,10 +459,11 @@ class MonitorPipeline:
                                 zones=zones, mode=d.mode, note=d.note))
 
     def _orders_and_zones(self, angle: np.ndarray, col: dict, f_rot: float) -> tuple[dict, dict]:
-        """Tracked orders of the window (order_tracking.window_orders: 1/2X .. 3X on the keyphasor angle)
+        """Tracked orders of the window (orders.window_orders: 1/2X .. 3X on the keyphasor angle,
+        the features' projection)
         of the channels it has, and its shaft-vibration zone (zones.assess on lateral y, z: needs both
         probes); {} where they cannot be formed."""
-        from .order_tracking import window_orders
+        from .orders import window_orders
         from .zones import assess
         try:
             orders = window_orders(angle, dict(col), revolutions=self.revolutions)

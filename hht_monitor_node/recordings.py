@@ -18,10 +18,10 @@ from typing import Callable
 import numpy as np
 
 from .hht._checks import check_rate
+from .orders import unwrap_angle_deg
 from .pipeline import DEFAULT_CHANNELS
 
-__all__ = ["CHANNELS", "ANALYSIS_NAMES", "LOADERS", "register_loader", "load_recording", "load_npz", "load_mcap",
-           "unwrapped_deg"]
+__all__ = ["CHANNELS", "ANALYSIS_NAMES", "LOADERS", "register_loader", "load_recording", "load_npz", "load_mcap"]
 
 #: pipeline role -> the array's name in a recording (the simulator's channel names)
 ANALYSIS_NAMES = {"angle": "shaft_angle_deg", "lateral_y": "lateral_y_m", "lateral_z": "lateral_z_m",
@@ -127,15 +127,12 @@ def load_mcap(path) -> tuple[dict, float, float]:
         a = np.full(n, np.nan)
         a[pos] = d[wire]
         arrays[name] = a
-    ang = unwrapped_deg(np.asarray(d[DEFAULT_CHANNELS["angle"]], dtype=float))
+    ang = np.asarray(d[DEFAULT_CHANNELS["angle"]], dtype=float)
     ok = np.isfinite(ang)
-    f_rot = float((ang[ok][-1] - ang[ok][0]) / ((idx[ok][-1] - idx[ok][0]) / fs) / 360.0) if ok.sum() > 1 else 0.0
-    return arrays, fs, f_rot
+    if ok.sum() < 2:
+        return arrays, fs, 0.0
+    turned = unwrap_angle_deg(ang[ok])
+    return arrays, fs, float((turned[-1] - turned[0]) / ((idx[ok][-1] - idx[ok][0]) / fs) / 360.0)
 
 
 LOADERS[".mcap"] = load_mcap
-
-
-def unwrapped_deg(angle: np.ndarray) -> np.ndarray:
-    """A keyphasor angle (deg) without its wraps."""
-    return np.rad2deg(np.unwrap(np.deg2rad(angle))) if angle.size else angle

@@ -4,7 +4,7 @@ and the set :func:`runup_figures` draws for a report.
 Every axis carries its unit; speed axes read in Hz with r/min on a second axis; each order
 has its own colour and line style (1X solid black, 2X dashed blue, 3X dotted red, 1/2X
 dash-dot purple) and the legends sit outside the plotting area, so no curve is hidden.
-The inputs are :mod:`hht_monitor_node.order_tracking` and :mod:`hht_monitor_node.zones` results.
+The inputs are :mod:`hht_monitor_node.orders` and :mod:`hht_monitor_node.zones` results.
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import FuncFormatter  # noqa: E402
 
 from .figures import save_figure, scaled_unit  # noqa: E402
-from .order_tracking import (  # noqa: E402
+from .orders import (  # noqa: E402
     CHANNEL_NAMES,
     OrderTrack,
     hz_spectra,

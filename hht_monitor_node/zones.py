@@ -139,7 +139,7 @@ def zone_track(time_s, angle_deg, y_m, z_m, limits: ZoneLimits | None = None, pr
                revs: int = 1) -> dict:
     """S_pp per probe and zone for every block of ``revs`` whole revolutions (a run-up or coast-down):
     ``{"speed_hz": [...], "time_s": [...], "s_pp_um": {probe: [...]}, "zone": [...], "limits_um": {..: [...]}}``."""
-    from .order_tracking import unwrap_angle_deg
+    from .orders import unwrap_angle_deg
     lim = limits or ZoneLimits()
     th = unwrap_angle_deg(angle_deg)
     t = np.asarray(time_s, dtype=float)
