@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 from hht_monitor_node.analyze_mcap import analyze_mcap, format_report
 from rotor_hht.cli_checks import MAX_REPEATS, deprecated_alias, input_file, int_arg, output_dir, positive_float_arg, read_config
@@ -60,7 +61,10 @@ def register(subparsers) -> None:
                                           "per window report each IMF's mean instantaneous frequency and energy "
                                           "share and the FFT orders found; write figures and analysis.json.")
     p.add_argument("file", metavar="FILE", help="recording: .npz, or .mcap (the monitor pipeline on its "
-                                                "rotor/vibration chunks; writes DIR/<name>.results.mcap)")
+                                                "rotor/vibration chunks; writes DIR/<name>.results.mcap); or an "
+                                                "archive: a folder of recordings or a quoted glob pattern "
+                                                "(DIR/table.parquet, a row per file and window, and "
+                                                "DIR/summary.json, on the study engine, resumable)")
     p.add_argument("--out-dir", default="out/analysis", metavar="DIR",
                    help="output folder, created if missing (default out/analysis)")
     deprecated_alias(p, "--out", "--out-dir", "out_dir")
@@ -91,7 +95,11 @@ def register(subparsers) -> None:
                         "e.g. /r1/rotor/vibration, when the recording holds several rotors)")
     g.add_argument("--workers", type=int, default=2, metavar="N",
                    help="processes computing the windows' HHT and features, 1 to 64 (default 2; 1: serial, "
-                        "one process); the results do not depend on it")
+                        "one process); the results do not depend on it. For an archive: Dask worker processes "
+                        "of a local cluster on 127.0.0.1, a file per task (0: serially in this process)")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an archive on an existing Dask cluster, e.g. tcp://10.0.0.5:8786 (every worker needs "
+                        "rotor_hht installed and the files at the same paths)")
     p.set_defaults(func=_cmd_analyze)
 
     p = subparsers.add_parser("bench-hht", help="time the HHT of one four-revolution window on one core",
@@ -202,10 +210,46 @@ def _monitor_settings(args):
     return revolutions, tn, given, det
 
 
+def _cmd_analyze_archive(args) -> int:
+    """``rotor-hht analyze DIR|GLOB``: every recording through the monitor on the study engine."""
+    from rotor_hht.cli_engine import engine_kwargs
+    from rotor_hht.studies.archive import analyze_archive, archive_files
+    try:
+        files = archive_files(args.file)
+        output_dir(args.out_dir, "--out-dir")
+        revolutions, tn, _given, det = _monitor_settings(args)
+        if det is not None:
+            return _error("--config with detector settings is not taken for an archive yet: allowed --config "
+                          "with revolutions / torsional_hz only, or one file at a time")
+        if args.workers is not None and args.workers < 0:
+            return _error(f"--workers = {args.workers} is invalid: allowed an integer >= 0 for an archive")
+        eng = engine_kwargs(SimpleNamespace(workers=None if args.scheduler else args.workers,
+                                            scheduler=args.scheduler, batch_size=1))
+        summary = analyze_archive(files, args.out_dir, revolutions=revolutions,
+                                  torsional_hz=None if args.estimate_tn else tn, topic=args.topic,
+                                  progress=not args.json, log=None if args.json else print, **eng)
+    except (ValueError, OSError) as exc:
+        return _error(str(exc))
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    for e in summary["per_file"]:
+        what = e["error"] or ", ".join(f"{d} {n}" for d, n in sorted(e["decisions"].items()))
+        print(f"{e['file']}: {e['windows']} window(s); {what}")
+    print(f"{summary['files']} file(s), {summary['windows']} window(s): "
+          + ", ".join(f"{d} {n}" for d, n in sorted(summary["decisions"].items()))
+          + (f"; {summary['files_failed']} file(s) not analysed" if summary["files_failed"] else ""))
+    print(f"wrote {summary['table']} and {summary['summary']}")
+    return 1 if summary["files_failed"] else 0
+
+
 def _cmd_analyze(args) -> int:
     from hht_monitor_node.analysis import analyze_arrays
     from hht_monitor_node.hht.emd import resolve_options
     from hht_monitor_node.recordings import load_recording
+    from rotor_hht.studies.archive import is_archive
+    if is_archive(args.file):
+        return _cmd_analyze_archive(args)
     src = Path(args.file)
     is_mcap = src.suffix.lower() == ".mcap" or src.is_dir()
     input_file(src, "FILE", allow_dir=is_mcap)
