@@ -46,7 +46,7 @@ def test_effective_newmark_matrix_of_the_paper_rotor():
     """S = a0 M + a1 D + K of the crack_rub case (gyroscopic D: not symmetric), permuted to band 7."""
     integ = FullIntegrator(preset("paper", "crack_rub"))
     c = integ.coef
-    S = c[0] * integ.Mp + c[1] * integ.Dp + integ.Kp
+    S = c.a0 * integ.Mp + c.a1 * integ.Dp + integ.Kp
     n = S.shape[0]
     assert max(abs(i - j) for i, j in zip(*np.nonzero(S))) <= kr.BAND
     b = np.random.default_rng(5).normal(size=n) * np.sqrt(np.diag(S))

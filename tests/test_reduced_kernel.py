@@ -13,7 +13,6 @@ import pytest
 import scipy.linalg as sla
 from numba import njit
 
-from rotor_sim_node.model import _kernels as kr
 from rotor_sim_node.model._lanes import lane_sum, lane_sum1
 from rotor_sim_node.model.assembly import assemble
 from rotor_sim_node.model.config import preset
@@ -133,7 +132,7 @@ def test_crack_mask_is_the_test_of_every_cell_at_every_step():
     cdt, sdt = math.cos(integ.w * integ.dt), math.sin(integ.w * integ.dt)
     flips = 0
     for _ in range(720):                                   # two revolutions
-        S = lf.ck[kr.OFF_GI:kr.OFF_GI + 18].reshape(3, 6).copy()   # rows N, My, Mz this step uses
+        S = lf.crack.rows.copy()                           # rows N, My, Mz this step uses
         before = lf.mask.copy()
         t0 = integ.t
         integ.advance(1)

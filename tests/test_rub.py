@@ -17,45 +17,48 @@ def _params(**kw):
     return rub_params(cfg)
 
 
+W = 2 * math.pi * preset("paper", "rub").speed_hz      # the shaft speed of the rub case, rad/s
+
+
 def test_force_law_directions():
     p = _params(offset_y_m=0.0)
     rng = np.random.default_rng(3)
     out = np.zeros(5)
     for _ in range(200):
         ang = rng.uniform(0, 2 * math.pi)
-        e = p[0] * (1 + rng.uniform(1e-4, 1e-2))
+        e = p.clearance * (1 + rng.uniform(1e-4, 1e-2))
         y, z = e * math.cos(ang), e * math.sin(ang)
         yd, zd = rng.normal(scale=1e-3, size=2)
-        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, p)
-        assert rub_force(y, z, yd, zd, p, out)
+        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, W, p)
+        assert rub_force(y, z, yd, zd, W, p, out)
         assert np.allclose(out, (fy, fz, mx, pen, fn), rtol=1e-9, atol=0)   # hypot vs sqrt
         n = np.array([y, z]) / e
         t = np.array([-z, y]) / e
         f = np.array([fy, fz])
-        assert fn == pytest.approx(p[1] * (e - p[0]))
+        assert fn == pytest.approx(p.stiffness * (e - p.clearance))
         assert f @ n == pytest.approx(-fn)                       # normal force towards the stator centre
-        slip = p[6] * p[3] + (zd * y - yd * z) / e               # surface speed relative to the stator
-        assert f @ t == pytest.approx(-np.sign(slip) * p[2] * fn)   # friction opposes slip
-        assert mx == pytest.approx(-np.sign(slip) * p[3] * p[2] * fn)
+        slip = W * p.radius + (zd * y - yd * z) / e              # surface speed relative to the stator
+        assert f @ t == pytest.approx(-np.sign(slip) * p.friction * fn)   # friction opposes slip
+        assert mx == pytest.approx(-np.sign(slip) * p.radius * p.friction * fn)
         assert f @ t * slip <= 0.0                               # friction power never positive
     # spin +x with the usual small whirl: torque opposes the spin
-    assert rub_force_py(p[0] * 1.001, 0.0, 0.0, 0.0, p)[2] < 0
+    assert rub_force_py(p.clearance * 1.001, 0.0, 0.0, 0.0, W, p)[2] < 0
 
 
 def test_friction_direction_is_zero_at_zero_slip():
     p = _params(offset_y_m=0.0)
-    e = p[0] * 1.01
-    zd = -p[6] * p[3]             # whirl velocity cancels the surface speed at (e, 0)
-    fy, fz, mx, pen, fn = rub_force_py(e, 0.0, 0.0, zd, p)
+    e = p.clearance * 1.01
+    zd = -W * p.radius            # whirl velocity cancels the surface speed at (e, 0)
+    fy, fz, mx, pen, fn = rub_force_py(e, 0.0, 0.0, zd, W, p)
     assert fn > 0 and fz == 0.0 and mx == 0.0
     out = np.zeros(5)
-    rub_force(e, 0.0, 0.0, zd, p, out)
+    rub_force(e, 0.0, 0.0, zd, W, p, out)
     assert out[1] == 0.0 and out[2] == 0.0
 
 
 def test_no_contact_no_force():
     p = _params()
-    assert rub_force_py(0.0, -p[0] * 0.5, 1.0, 1.0, p)[:3] == (0.0, 0.0, 0.0)
+    assert rub_force_py(0.0, -p.clearance * 0.5, 1.0, 1.0, W, p)[:3] == (0.0, 0.0, 0.0)
 
 
 @pytest.mark.parametrize("model", ["full", "reduced"])
@@ -112,7 +115,7 @@ def test_friction_power_is_never_positive_in_a_run():
     cfg = preset("paper", "rub").replace(**{"integration.warmup_revolutions": 2})
     integ = FullIntegrator(cfg)
     integ.advance(360 * 2)
-    p = integ.lf.rubp
+    p, w = integ.lf.rub, integ.lf.unbalance.omega
     seen = 0
     for _ in range(360):
         integ.advance(1)
@@ -120,14 +123,14 @@ def test_friction_power_is_never_positive_in_a_run():
         lam = integ.lf.Lambda
         y, z = lam[:2] @ q
         yd, zd = lam[:2] @ v
-        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, p)
+        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, w, p)
         if fn > 0:
             seen += 1
-            ey, ez = y - p[4], z - p[5]
+            ey, ez = y - p.offset_y, z - p.offset_z
             e = math.hypot(ey, ez)
-            slip = p[6] * p[3] + (zd * ey - yd * ez) / e
+            slip = w * p.radius + (zd * ey - yd * ez) / e
             ft = fy * (-ez / e) + fz * (ey / e)
-            assert ft * slip <= 0.0 and mx * p[6] <= 0.0
+            assert ft * slip <= 0.0 and mx * w <= 0.0
     assert seen > 0
 
 

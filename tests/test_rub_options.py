@@ -132,6 +132,9 @@ def _p(cs, mu=0.2):
     return rub_params(cfg)
 
 
+W = 2 * math.pi * preset("paper", "rub").speed_hz      # the shaft speed of the rub case, rad/s
+
+
 def test_contact_damping_law_and_no_pull():
     p = _p(3000.0)
     rng = np.random.default_rng(7)
@@ -139,14 +142,14 @@ def test_contact_damping_law_and_no_pull():
     pulled = 0
     for _ in range(400):
         ang = rng.uniform(0, 2 * math.pi)
-        e = p[0] * (1 + rng.uniform(1e-5, 1e-2))
+        e = p.clearance * (1 + rng.uniform(1e-5, 1e-2))
         y, z = e * math.cos(ang), e * math.sin(ang)
         yd, zd = rng.normal(scale=0.3, size=2)
-        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, p)
-        contact = rub_force(y, z, yd, zd, p, out)
+        fy, fz, mx, pen, fn = rub_force_py(y, z, yd, zd, W, p)
+        contact = rub_force(y, z, yd, zd, W, p, out)
         assert np.allclose(out, (fy, fz, mx, pen, fn), rtol=1e-9, atol=1e-12)
         edot = (y * yd + z * zd) / e
-        law = p[1] * (e - p[0]) + p[8] * edot
+        law = p.stiffness * (e - p.clearance) + p.damping * edot
         assert fn >= 0.0
         if law > 0:
             assert contact and fn == pytest.approx(law)
@@ -162,21 +165,21 @@ def test_zero_contact_damping_is_the_elastic_law():
     the configuration without contact damping (p0) and for a damped stator's vector with its c_s entry
     set to 0 (p1), in the compiled kernel and its Python twin."""
     p0, p1 = _p(0.0), _p(3000.0)
-    assert p1[8] == 3000.0
-    p1[8] = 0.0
-    y, z = p0[0] * 1.003, 1e-7
+    assert p1.damping == 3000.0
+    p1.damping = 0.0
+    y, z = p0.clearance * 1.003, 1e-7
     e = math.hypot(y, z)
     elastic = 3.5e8 * (e - 107e-6)                         # the preset's k_s and clearance, by hand
     out = np.zeros(5)
     for p in (p0, p1):
         for yd, zd in ((-0.4, 0.2), (0.4, -0.2), (0.0, 0.0)):
-            fy, fz, _mx, pen, fn = rub_force_py(y, z, yd, zd, p)
+            fy, fz, _mx, pen, fn = rub_force_py(y, z, yd, zd, W, p)
             assert pen == pytest.approx(e - 107e-6, rel=1e-12)
-            assert fn == pytest.approx(elastic, rel=1e-12), (p[8], yd, zd)
+            assert fn == pytest.approx(elastic, rel=1e-12), (p.damping, yd, zd)
             assert (fy * y + fz * z) / e == pytest.approx(-elastic, rel=1e-12)      # radial part: -F_N
-            assert rub_force(y, z, yd, zd, p, out) and out[4] == pytest.approx(elastic, rel=1e-12)
+            assert rub_force(y, z, yd, zd, W, p, out) and out[4] == pytest.approx(elastic, rel=1e-12)
     # with its damping the same contact is not elastic at a radial speed (the check can tell them apart)
-    assert rub_force_py(y, z, 0.4, -0.2, _p(3000.0))[4] != pytest.approx(elastic, rel=1e-3)
+    assert rub_force_py(y, z, 0.4, -0.2, W, _p(3000.0))[4] != pytest.approx(elastic, rel=1e-3)
 
 
 def test_contact_damping_restitution_matches_closed_form():
@@ -185,7 +188,7 @@ def test_contact_damping_restitution_matches_closed_form():
     the rebound speed is |x'(t*)| at the first t* > 0 with x''(t*) = 0 (closed form)."""
     m, cs = 6.0, 9000.0
     p = _p(cs, mu=0.0)
-    k = p[1]
+    k = p.stiffness
     wn = math.sqrt(k / m)
     zeta = cs / (2 * math.sqrt(k * m))
     wd = wn * math.sqrt(1 - zeta ** 2)
@@ -200,16 +203,16 @@ def test_contact_damping_restitution_matches_closed_form():
     expected = -xd(t_star) / v0
     # integrate the disc alone along -y onto the stator with rub_force (velocity Verlet, tiny steps)
     dt = 1e-8
-    y, v = -p[0], -v0
+    y, v = -p.clearance, -v0
     out = np.zeros(5)
     for _ in range(int(3 * math.pi / wn / dt)):
-        rub_force(y, 0.0, v, 0.0, p, out)
+        rub_force(y, 0.0, v, 0.0, W, p, out)
         a = out[0] / m
         v_half = v + 0.5 * dt * a
         y += dt * v_half
-        rub_force(y, 0.0, v_half, 0.0, p, out)
+        rub_force(y, 0.0, v_half, 0.0, W, p, out)
         v = v_half + 0.5 * dt * out[0] / m
-        if y > -p[0] and v > 0:
+        if y > -p.clearance and v > 0:
             break
     assert v / v0 == pytest.approx(expected, rel=2e-3)
     assert 0.5 < expected < 1.0                               # energy is lost, not all of it

@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from rotor_sim_node.model import _kernels as kr
 from rotor_sim_node.model import _varspeed_kernels as vk
+from rotor_sim_node.model._records import new_record
 from rotor_sim_node.model.config import ConfigError, preset
 from rotor_sim_node.model.simulate import Stream, run
 from rotor_sim_node.model.speed_profile import SpeedProfile, parse_profile, profile_eval_py
@@ -95,21 +97,21 @@ def test_kernel_profile_is_the_python_twin():
     tab = np.vstack([ramp.table(0.0, 1.0)[:1],
                      SpeedProfile.coast(30, 12, 1.5).table(2.0, float(ramp.angle_rad(2.0)) + 1.0)])
     tab[0, 3] = 2 * math.pi * 10.0          # the ramp's acceleration, rad/s^2
-    ps = np.zeros(vk.PS_LEN)
+    ps = new_record(vk.PROFILE)
     rng = np.random.default_rng(3)
     for t in np.sort(rng.uniform(-1.0, 6.0, 200)):
         vk.profile_eval(tab, t, ps)
         th, w, a = profile_eval_py(tab, np.array([t]))
-        assert (ps[vk.PS_TH], ps[vk.PS_W], ps[vk.PS_A]) == pytest.approx((th[0], w[0], a[0]), rel=1e-13, abs=1e-12)
+        assert (ps.theta, ps.omega, ps.accel) == pytest.approx((th[0], w[0], a[0]), rel=1e-13, abs=1e-12)
     vk.profile_eval(tab, 2.0, ps)            # at the corner: the mean of the two accelerations
-    assert ps[vk.PS_A] == pytest.approx(0.5 * (2 * math.pi * 10.0 - 2 * math.pi * 30 / 1.5))
+    assert ps.accel == pytest.approx(0.5 * (2 * math.pi * 10.0 - 2 * math.pi * 30 / 1.5))
 
 
 def test_unbalance_force_is_mass_times_acceleration_of_the_eccentric_mass():
     """F = -m e d2/dt2 (cos phi, sin phi), phi = theta(t) + phase: radial m e w^2 and tangential m e w'."""
     prof = SpeedProfile.ramp(5.0, 40.0, 3.0)
     me, ph = 6.0 * 1.0597e-5, math.radians(30.0)
-    ube = np.array([me, math.cos(ph), math.sin(ph)])
+    ub = new_record(kr.UNBALANCE, me=me, cos_phase=math.cos(ph), sin_phase=math.sin(ph))
     fl = np.zeros(2)
 
     def second_derivative(t, h):
@@ -119,7 +121,7 @@ def test_unbalance_force_is_mass_times_acceleration_of_the_eccentric_mass():
 
     for t in (0.4, 1.3, 2.7):
         th, w, a = (float(v[0]) for v in profile_eval_py(prof.table(), np.array([t])))
-        vk.unbalance_varspeed(th, w, a, ube, fl)
+        vk.unbalance_at(th, w, a, ub, fl)
         h = 2e-4          # Richardson: (4 D(h/2) - D(h)) / 3 is accurate to O(h^4)
         want = -me * (4 * second_derivative(t, h / 2) - second_derivative(t, h)) / 3
         assert fl == pytest.approx(want, rel=1e-7)

@@ -334,10 +334,10 @@ def _fragility_batch(items: list) -> list:
             integ = make_integrator(cfg, model, "steady")
             _advance(integ, warm)
             p0 = period(_advance(integ, 360 * 32)[:, 0])
-            ub = integ.lf.ubp[0]
-            integ.lf.ubp[0] = ub * (1 + value[0])
+            ub = integ.lf.unbalance.force
+            integ.lf.unbalance.force = ub * (1 + value[0])
             _advance(integ, 360 * value[1])
-            integ.lf.ubp[0] = ub
+            integ.lf.unbalance.force = ub
             _advance(integ, warm)
         else:
             integ, chunk = make_integrator(cfg, model, "static"), value
@@ -357,7 +357,7 @@ def torsion_decay(changes: dict | None = None, revolutions: int = 4) -> str:
     cfg = preset("paper", "rub").replace(**(changes or {}))
     integ = make_integrator(cfg, "reduced", "steady")
     _advance(integ, 360 * rr.warmup_revolutions(cfg))
-    integ.lf.rubp[0] = 1.0                       # clearance 1 m: the stator is never touched again
+    integ.lf.rub.clearance = 1.0                 # clearance 1 m: the stator is never touched again
     tx = _advance(integ, 360 * revolutions)[:, 2].reshape(revolutions, 360)
     peaks = np.abs(tx).max(axis=1)
     z, f_t = cfg.damping.torsional_ratio, natural_frequencies(cfg)["torsional"][0]

@@ -18,7 +18,7 @@ Arguments: ``init``, ``cx``, ``cy`` contiguous float64 arrays holding the
 coefficients lane by lane (``[..., term, lane]`` flattened), ``k`` the index of
 the four initial values in ``init``, ``u``, ``v`` float64 arrays indexed by the
 term, ``base`` the flat offset of term 0, ``lo``/``hi`` the term range
-(unsigned). Nothing is bounds-checked: the caller (``_kernels.reduced_run``) owns
+(unsigned). Nothing is bounds-checked: the caller (``_reduced_kernels.predict_reduced``) owns
 the layout (``newmark._prediction_groups``).
 """
 from __future__ import annotations

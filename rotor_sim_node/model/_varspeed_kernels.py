@@ -1,9 +1,10 @@
 """Numba kernels of the variable-speed integration (full order; hot loops, allocation-free).
 
-A separate code path from ``_kernels.full_run`` (which stays as it is for constant speed).
-Conventions as in ``_kernels``: float64 arrays, int64 index arrays, ``cache=True``,
+The ``VarSpeed`` integrator record, its correct phase and its loop :func:`varspeed_run`; the step
+(predictor, local forces, correction) is ``_kernels.step`` as at constant speed.
+Conventions as in ``_kernels``: float64 arrays, int64 index arrays, named records, ``cache=True``,
 fastmath off. The local forces (unbalance, rub, crack) come from the shared plug-in
-point :func:`rotor_sim_node.model._kernels.local_forces`, so a change there acts on both paths.
+point :func:`rotor_sim_node.model._kernels.local_forces`, so a change there acts on every path.
 
 Equation on the free DOFs, with the shaft angle theta(t), speed w(t) = theta' and
 angular acceleration w' prescribed by the speed profile (see ``varspeed.py``)::
@@ -25,14 +26,38 @@ is carried explicitly at the Taylor predictor, like the local forces.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 from numba import njit
 
-from ._kernels import BAND, band_lu, band_solve, local_forces, predict_local, record_sample
+from ._kernels import (
+    BAND,
+    add_local_forces,
+    band_lu,
+    band_solve,
+    newmark_update,
+    predict_full,
+    record_full,
+    step,
+    tangential_unbalance,
+    unbalance_force,
+)
+from ._records import record_dtype
 
-# slots of the profile state ``ps``
-PS_SEG, PS_WREF, PS_TH, PS_W, PS_A = 0, 1, 2, 3, 4
-PS_LEN = 5
+__all__ = ["PROFILE", "VarSpeed", "varspeed_run", "profile_eval", "refactor", "unbalance_at", "CORNER_S"]
+
+#: the speed profile's state: the current table row ``seg``, the speed ``wref`` (rad/s) of the
+#: present factors (NaN: none yet), the shaft angle ``theta`` (rad), speed ``omega`` (rad/s) and
+#: angular acceleration ``accel`` (rad/s^2) at the last profile_eval
+PROFILE = record_dtype(seg="i8", wref="f8", theta="f8", omega="f8", accel="f8")
+
+#: The variable-speed integrator (varspeed.VariableSpeedIntegrator). Fields as ``_kernels.Banded``
+#: (``Dd`` = C + w_ref Gt, rebuilt with the factors) plus ``Cd``, ``Gd`` (C, Gt by diagonals), the
+#: rigid rotation's inertia ``mr`` = M r, scratch ``y3``; the profile ``tab`` and its state ``ps``
+#: (PROFILE); for the re-factoring S0 = a0 M + a1 C + K, the dense ``G`` = Gt and the work array
+#: ``LU``; ``gyro_accel`` (include w' Gt q).
+VarSpeed = namedtuple("VarSpeed", "dt coef q v a lrp lci lval Lc Uc dinv Md Cd Gd Dd Fg mr y1 y2 y3 rhs tab ps "
+                                  "S0 G LU gyro_accel")
 
 
 CORNER_S = 1e-9          # a step ending this close to a profile corner sees the mean of both accelerations
@@ -45,75 +70,63 @@ def _segment_state(tab, j, tau, ps):
     w0 = tab[j, 2]
     p = tab[j, 3]
     if j == 0 and tau < 0.0:
-        ps[PS_TH] = th0 + w0 * tau
-        ps[PS_W] = w0
-        ps[PS_A] = 0.0
+        ps.theta = th0 + w0 * tau
+        ps.omega = w0
+        ps.accel = 0.0
     elif tab[j, 4] == 0.0:
-        ps[PS_TH] = th0 + w0 * tau + 0.5 * p * tau * tau
-        ps[PS_W] = w0 + p * tau
-        ps[PS_A] = p
+        ps.theta = th0 + w0 * tau + 0.5 * p * tau * tau
+        ps.omega = w0 + p * tau
+        ps.accel = p
     else:
         e = math.exp(-tau / p)
-        ps[PS_TH] = th0 - w0 * p * math.expm1(-tau / p)
-        ps[PS_W] = w0 * e
-        ps[PS_A] = -w0 * e / p
+        ps.theta = th0 - w0 * p * math.expm1(-tau / p)
+        ps.omega = w0 * e
+        ps.accel = -w0 * e / p
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def profile_eval(tab, t, ps):
-    """Shaft angle, speed and angular acceleration at time t; writes ps[PS_TH], ps[PS_W], ps[PS_A].
+    """Shaft angle, speed and angular acceleration at time t; writes ps.theta, ps.omega, ps.accel.
 
     tab rows [t_j, theta_j, w_j, p_j, kind_j] (speed_profile.SpeedProfile.table): kind 0 linear
     (p = acceleration, rad/s^2), kind 1 exponential coast-down (p = time constant, s); before row 0 the
-    first speed holds, the last row holds its speed. ps[PS_SEG] keeps the current row (times increase).
+    first speed holds, the last row holds its speed. ps.seg keeps the current row (times increase).
     At a corner (|t - t_j| < CORNER_S) the acceleration is the mean of its two sides: the trapezoidal
     rule of Newmark then integrates the jump of w' (a step in the torsional load) to second order.
     """
     m = tab.shape[0]
-    j = int(ps[PS_SEG])
+    j = ps.seg
     while j + 1 < m and t >= tab[j + 1, 0] - CORNER_S:
         j += 1
     while j > 0 and t < tab[j, 0] - CORNER_S:
         j -= 1
-    ps[PS_SEG] = j
+    ps.seg = j
     tau = t - tab[j, 0]
     if abs(tau) < CORNER_S:
         if j == 0:
             _segment_state(tab, 0, -1.0, ps)            # left side: the held first speed
         else:
             _segment_state(tab, j - 1, tab[j, 0] - tab[j - 1, 0], ps)
-        left = ps[PS_A]
+        left = ps.accel
         _segment_state(tab, j, 0.0, ps)
-        right = ps[PS_A]
+        right = ps.accel
         _segment_state(tab, j, tau, ps)                 # angle and speed: continuous, exact at t
-        ps[PS_A] = 0.5 * (left + right)
+        ps.accel = 0.5 * (left + right)
     else:
         _segment_state(tab, j, tau, ps)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def tangential_unbalance(c, s, acc, ube, fl):
-    """Add the tangential unbalance m e w' (sin phi, -cos phi) on disc v, w (phi = theta + phase).
-
-    ube = [m e, cos(phase), sin(phase)]; c, s = cos theta, sin theta. local_forces has already
-    added the radial part m e w^2 (cos phi, sin phi).
-    """
-    cph = c * ube[1] - s * ube[2]
-    sph = s * ube[1] + c * ube[2]
-    fl[0] += ube[0] * acc * sph
-    fl[1] -= ube[0] * acc * cph
-
-
 @njit(cache=True, error_model="numpy")
-def unbalance_varspeed(theta, w, acc, ube, fl):
-    """The whole unbalance force at (theta, w, w') into fl[0:2] (radial + tangential); for tests."""
+def unbalance_at(theta, w, acc, ub, fl):
+    """The whole unbalance force at (theta, w, w') into fl[0:2] (radial + tangential, as the step has it);
+    for tests. Sets ub's speed, force and acceleration."""
     c = math.cos(theta)
     s = math.sin(theta)
-    cph = c * ube[1] - s * ube[2]
-    sph = s * ube[1] + c * ube[2]
-    fl[0] = ube[0] * w * w * cph
-    fl[1] = ube[0] * w * w * sph
-    tangential_unbalance(c, s, acc, ube, fl)
+    ub.force = ub.me * w * w
+    ub.omega = w
+    ub.accel = acc
+    unbalance_force(c, s, ub, fl)
+    tangential_unbalance(c, s, ub, fl)
 
 
 @njit(cache=True, error_model="numpy")
@@ -136,81 +149,84 @@ def refactor(S0, G, a1w, LU, Lc, Uc, dinv):
                 Uc[i, k] = LU[i - 1 - k, i]
 
 
-@njit(cache=True, error_model="numpy")
-def varspeed_full_run(n_samples, sps, n0, t_origin, dt, tab, ps, coef, q, v, a,
-                      S0, Gfull, LU, Lc, Uc, dinv, Md, Cd, Gd, Dd, Fg, mr, lrp, lci, lval,
-                      ube, ubp, rubp, ck_on, ck, mask, work, ql, vl, fl, diag,
-                      y1, y2, y3, rhs, out, limit, gyro_accel):
-    """Full-order Newmark-beta at variable speed over n_samples x sps steps of dt.
+@njit(cache=True, inline="always", error_model="numpy")
+def correct_varspeed(m, lf):
+    """rhs = F_g - w' M r + Lambda^T f_loc + M (a0 q + a2 v + a3 a) + D_ref (a1 q + a4 v + a5 a)
+    - Gt [(w - w_ref) v* + g w' q*],  S q_{n+1} = rhs (see varspeed_run)."""
+    co = m.coef
+    a0, a1, a2, a3, a4, a5 = co.a0, co.a1, co.a2, co.a3, co.a4, co.a5
+    q, v, a, y1, y2, y3, rhs, Md, Dd, Gd, Fg, mr = m.q, m.v, m.a, m.y1, m.y2, m.y3, m.rhs, m.Md, m.Dd, m.Gd, m.Fg, m.mr
+    ps = m.ps
+    dt = m.dt
+    n = q.shape[0]
+    nd = Md.shape[0]
+    half = 0.5 * dt * dt
+    acc = ps.accel
+    dw = ps.omega - ps.wref
+    ga = acc if m.gyro_accel else 0.0
+    for i in range(n):
+        y1[BAND + i] = a0 * q[i] + a2 * v[i] + a3 * a[i]
+        y2[BAND + i] = a1 * q[i] + a4 * v[i] + a5 * a[i]
+        rhs[i] = Fg[i] - acc * mr[i]
+    if dw != 0.0 or ga != 0.0:
+        for i in range(n):
+            y3[BAND + i] = -dw * (v[i] + dt * a[i]) - ga * (q[i] + dt * v[i] + half * a[i])
+        for d in range(nd):
+            for i in range(n):
+                rhs[i] += Md[d, i] * y1[i + d] + Dd[d, i] * y2[i + d] + Gd[d, i] * y3[i + d]
+    else:
+        for d in range(nd):
+            for i in range(n):
+                rhs[i] += Md[d, i] * y1[i + d] + Dd[d, i] * y2[i + d]
+    add_local_forces(rhs, lf.fl, m.lrp, m.lci, m.lval)
+    band_solve(m.Lc, m.Uc, m.dinv, rhs)
+    newmark_update(rhs, co, dt, q, v, a)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+def varspeed_run(n_samples, sps, n0, t_origin, m, lf, out, limit):
+    """Full-order Newmark-beta at variable speed over n_samples x sps steps of m.dt.
 
     The state (q, v, a) is at time t_origin + n0 dt; step n ends at t_origin + n dt (no time
-    accumulated by addition). Per step, with theta, w, w' from profile_eval at the step's end:
+    accumulated by addition). Per step, with theta, w, w' from profile_eval at the step's end (the
+    drive's state in lf.ub: m e w^2, w, w'), _kernels.step with the correct phase
 
       rhs = F_g - w' M r + Lambda^T f_loc + M (a0 q + a2 v + a3 a) + D_ref (a1 q + a4 v + a5 a)
             - Gt [(w - w_ref) v* + g w' q*],   S q_{n+1} = rhs,   D_ref = C + w_ref Gt
 
     (v* = v + dt a, q* = q + dt v + dt^2/2 a the predictors, g = 1 with gyro_accel; the Gt term only
     while it is not zero, i.e. while the speed changes). M, C, Gt by diagonals (Md[k, i] = M[i, i + k -
-    BAND]); Dd is D_ref so stored, rebuilt with the factors; y1, y2, y3 padded by BAND at both ends.
+    BAND]); Dd is D_ref so stored, rebuilt with the factors at the start of every sample (w_ref = w at
+    the sample's middle); y1, y2, y3 padded by BAND at both ends.
     out[k, :] = [disc y, disc z, disc thx, contact, penetration, F_N, open fraction]. Returns -1,
-    else the sample index where the state left ``limit`` (per DOF, as ``_kernels.full_run``) or stopped being finite.
+    else the sample index where the state left ``limit`` (per DOF, as ``_kernels.run``) or stopped being finite.
     """
-    a0, a1, a2, a3, a4, a5, gam = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6]
-    g1 = 1.0 - gam
-    n = q.shape[0]
-    nl = ql.shape[0]
-    nd = Md.shape[0]
-    half = 0.5 * dt * dt
+    dt = m.dt
+    ps = m.ps
+    ub = lf.ub
+    Cd, Gd, Dd = m.Cd, m.Gd, m.Dd
+    a1 = m.coef.a1
+    n = m.q.shape[0]
+    nd = m.Md.shape[0]
     for k in range(n_samples):
         anycontact = False
         base = n0 + k * sps
-        profile_eval(tab, t_origin + (base + 0.5 * sps) * dt, ps)
-        wref = ps[PS_W]
-        if wref != ps[PS_WREF]:
-            refactor(S0, Gfull, a1 * wref, LU, Lc, Uc, dinv)
+        profile_eval(m.tab, t_origin + (base + 0.5 * sps) * dt, ps)
+        wref = ps.omega
+        if wref != ps.wref:
+            refactor(m.S0, m.G, a1 * wref, m.LU, m.Lc, m.Uc, m.dinv)
             for d in range(nd):
                 for i in range(n):
                     Dd[d, i] = Cd[d, i] + wref * Gd[d, i]
-            ps[PS_WREF] = wref
+            ps.wref = wref
         for st in range(sps):
-            profile_eval(tab, t_origin + (base + st + 1) * dt, ps)
-            th = ps[PS_TH]
-            w = ps[PS_W]
-            acc = ps[PS_A]
-            c = math.cos(th)
-            s = math.sin(th)
-            ubp[0] = ube[0] * w * w
-            ubp[1] = w
-            rubp[6] = w
-            predict_local(q, v, a, dt, lrp, lci, lval, ql, vl)
-            if local_forces(c, s, ql, vl, ubp, rubp, ck_on, ck, mask, work, fl, diag):
+            profile_eval(m.tab, t_origin + (base + st + 1) * dt, ps)
+            w = ps.omega
+            ub.force = ub.me * w * w
+            ub.omega = w
+            ub.accel = ps.accel
+            if step(predict_full, correct_varspeed, m, math.cos(ps.theta), math.sin(ps.theta), lf):
                 anycontact = True
-            tangential_unbalance(c, s, acc, ube, fl)
-            dw = w - wref
-            ga = acc if gyro_accel else 0.0
-            for i in range(n):
-                y1[BAND + i] = a0 * q[i] + a2 * v[i] + a3 * a[i]
-                y2[BAND + i] = a1 * q[i] + a4 * v[i] + a5 * a[i]
-                rhs[i] = Fg[i] - acc * mr[i]
-            if dw != 0.0 or ga != 0.0:
-                for i in range(n):
-                    y3[BAND + i] = -dw * (v[i] + dt * a[i]) - ga * (q[i] + dt * v[i] + half * a[i])
-                for d in range(nd):
-                    for i in range(n):
-                        rhs[i] += Md[d, i] * y1[i + d] + Dd[d, i] * y2[i + d] + Gd[d, i] * y3[i + d]
-            else:
-                for d in range(nd):
-                    for i in range(n):
-                        rhs[i] += Md[d, i] * y1[i + d] + Dd[d, i] * y2[i + d]
-            for i in range(nl):
-                for p in range(lrp[i], lrp[i + 1]):
-                    rhs[lci[p]] += lval[p] * fl[i]
-            band_solve(Lc, Uc, dinv, rhs)
-            for i in range(n):
-                anew = a0 * (rhs[i] - q[i]) - a2 * v[i] - a3 * a[i]
-                v[i] += dt * (g1 * a[i] + gam * anew)
-                a[i] = anew
-                q[i] = rhs[i]
-        if record_sample(k, q, lrp, lci, anycontact, diag, out, limit):
+        if record_full(m, k, anycontact, lf, out, limit):
             return k
     return -1

@@ -3,7 +3,7 @@
 Both advance the same equation (see assembly.py) in steps of ``dt`` and emit
 one sample every ``steps_per_degree`` steps. Everything nonlinear enters as a
 *local force* on a handful of DOFs (``_kernels.local_forces``: unbalance, rub,
-crack), evaluated explicitly at a predictor, so the effective matrix is
+crack), evaluated explicitly at a predictor (``_kernels.step``), so the effective matrix is
 constant: the full model factors S = a0 M + a1 (C + w Gt) + K once (profile LU,
 no pivoting; S is dominated by a0 M), and the reduced model diagonalises the
 first-order system once.
@@ -19,7 +19,10 @@ import math
 import numpy as np
 
 from . import _kernels as kr
-from ._dense_kernels import dense_full_run
+from ._crack_force import copy_crack, crack_state, no_crack
+from ._dense_kernels import Dense, run_dense
+from ._records import new_record
+from ._reduced_kernels import Reduced, run_reduced
 from .assembly import TX, RotorSystem, V, W, assemble
 from .config import RotorConfig
 from .divergence import ROTATION_LIMIT_RAD, displacement_limit, dof_limits, limit_text, worst_dof
@@ -27,7 +30,7 @@ from .modal_blocks import coordinate_blocks, dof_blocks, state_modes
 from .rub import rub_params
 
 __all__ = ["SimulationDiverged", "LocalForces", "FullIntegrator", "ReducedIntegrator", "make_integrator",
-           "band_factors", "OUT_CHANNELS"]
+           "band_factors", "newmark_constants", "OUT_CHANNELS"]
 
 OUT_CHANNELS = ("lateral_y_m", "lateral_z_m", "torsional_rad", "contact", "penetration_m",
                 "normal_force_n", "crack_open_fraction")
@@ -72,73 +75,57 @@ class LocalForces:
                 self.Lambda[i, j] += c
         w = 2 * math.pi * cfg.speed_hz
         ph = math.radians(cfg.unbalance.phase_deg)
-        self.ubp = np.array([cfg.disc.mass_kg * cfg.unbalance.eccentricity_m * w * w, w,
-                             math.cos(ph), math.sin(ph)])
-        self.rubp = rub_params(cfg)
-        self.ck = np.zeros(kr.OFF_TAB)
-        self.mask = np.zeros(1, dtype=np.bool_)
-        self.work = np.zeros(64)
+        me = cfg.disc.mass_kg * cfg.unbalance.eccentricity_m
+        self.unbalance = new_record(kr.UNBALANCE, me=me, force=me * w * w, omega=w, cos_phase=math.cos(ph),
+                                    sin_phase=math.sin(ph))
+        self.rub = rub_params(cfg)
         self.tables = None
+        self.crack = no_crack()
         if self.crack_on:
-            self._attach_crack(cfg, sys_.element_length)
+            from .crack import CrackTables
+            self.tables = CrackTables.from_config(cfg)
+            self.crack = crack_state(self.tables, math.radians(cfg.crack.orientation_deg))
+        self.mask = self.crack.mask
         self.ql = np.zeros(self.n)
         self.vl = np.zeros(self.n)
         self.fl = np.zeros(self.n)
-        self.diag = np.zeros(4)
-
-    def _attach_crack(self, cfg, length: float) -> None:
-        """Pack the crack tables (crack.CrackTables) into the kernel's state; the crack starts closed."""
-        from .crack import CrackTables
-        t = CrackTables.from_config(cfg)
-        self.tables = t
-        nc = t.n_cells
-        orient = math.radians(cfg.crack.orientation_deg)
-        wt = 1.0 / (1.0 + np.abs(t.coef_my) + np.abs(t.coef_mz))
-        head = np.zeros(kr.OFF_GI)
-        head[[kr.P_COS, kr.P_SIN, kr.P_X, kr.P_L, kr.P_MARGIN, kr.P_NC]] = (
-            math.cos(orient), math.sin(orient), t.x, length, -1.0, nc)
-        w3 = np.concatenate([t.work.ravel(), t.g0.ravel(), t.h0.ravel()])
-        nb = -(-nc // kr.CELLS_PER_BLOCK)
-        blocks = np.zeros((nb, kr.BLOCK_WIDTH))
-        blocks[:, kr.B_M1] = -1.0              # every block is tested at the first step
-        rows = np.zeros(36)                    # closed crack: G = G0, dH = 0
-        kr.resultant_rows(t.h0, t.x, rows[:18])
-        body = [rows, np.zeros(36),
-                t.coef_my, t.coef_mz, t.area_weight, wt, t.ccell.ravel(), w3, np.zeros(144)]
-        head[kr.P_OFFBLK] = kr.OFF_GI + sum(len(b) for b in body)
-        self.ck = np.concatenate([head] + body + [blocks.ravel()])
-        self.mask = t.closed_mask()
+        self.diag = new_record(kr.DIAG)
+        self.kernel_args = kr.Forces(self.unbalance, self.rub, self.crack_on, self.crack, self.ql, self.vl, self.fl,
+                                     self.diag, np.zeros(5))
 
     def copy_crack_state(self, other: "LocalForces") -> None:
         """Carry the crack's open cells and stiffness over from another instance (run-time rebuilds)."""
         if self.crack_on and other.crack_on and other.mask.shape == self.mask.shape:
-            self.mask[:] = other.mask
-            self.ck[kr.OFF_GI:kr.OFF_TAB] = other.ck[kr.OFF_GI:kr.OFF_TAB]
-            self.ck[kr.P_OPEN] = other.ck[kr.P_OPEN]
-            self.ck[kr.P_MARGIN] = -1.0        # force a fresh mask test (blocks start at -1 too)
+            copy_crack(self.crack, other.crack)
 
     def set_speed(self, w: float, m_e: float, phase_rad: float) -> None:
-        self.ubp[:] = (m_e * w * w, w, math.cos(phase_rad), math.sin(phase_rad))
-        self.rubp[6] = w
+        ub = self.unbalance
+        ub.me, ub.force, ub.omega = m_e, m_e * w * w, w
+        ub.cos_phase, ub.sin_phase = math.cos(phase_rad), math.sin(phase_rad)
 
     @property
     def n_state(self) -> tuple[int, int, int]:
         """(first, end) of the local coordinates and the number of disc velocities the active forces read."""
-        rub = bool(self.rubp[7])
+        rub = bool(self.rub.enabled)
         if self.crack_on:
             return (0 if rub else 2), self.n - 1, (2 if rub else 0)
         return (0, 2, 2) if rub else (0, 0, 0)
 
-    def args(self):
-        return (self.ubp, self.rubp, self.crack_on, self.ck, self.mask, self.work)
-
     def evaluate(self, t: float, ql: np.ndarray, vl: np.ndarray) -> np.ndarray:
-        """Local forces for given local coordinates and velocities (start-up, tests)."""
+        """Local forces for given local coordinates and velocities at time t of the constant speed (start-up, tests)."""
         self.ql[:] = ql
         self.vl[:] = vl
-        w = self.ubp[1]
-        kr.local_forces(math.cos(w * t), math.sin(w * t), self.ql, self.vl, *self.args(), self.fl, self.diag)
+        w = self.unbalance.omega
+        kr.local_forces(math.cos(w * t), math.sin(w * t), self.kernel_args)
         return self.fl.copy()
+
+
+def newmark_constants(gamma: float, beta: float, dt: float) -> np.record:
+    """The kernels' NEWMARK record: a0 = 1/(beta dt^2), a1 = gamma/(beta dt), a2 = 1/(beta dt),
+    a3 = 1/(2 beta) - 1, a4 = gamma/beta - 1, a5 = dt/2 (gamma/beta - 2), gamma."""
+    g, b = gamma, beta
+    return new_record(kr.NEWMARK, a0=1 / (b * dt * dt), a1=g / (b * dt), a2=1 / (b * dt), a3=1 / (2 * b) - 1,
+                      a4=g / b - 1, a5=dt / 2 * (g / b - 2), gamma=g)
 
 
 def band_factors(S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -162,9 +149,10 @@ def _steady_unbalance(sys_: RotorSystem, lf: LocalForces, w: float) -> np.ndarra
     """Complex amplitude X of the linear steady response to the unbalance, q = Re(X e^{i w t})."""
     n = sys_.n
     F = np.zeros(n, dtype=complex)
-    ph = math.atan2(lf.ubp[3], lf.ubp[2])
-    F += lf.Lambda[0] * lf.ubp[0] * np.exp(1j * ph)
-    F += lf.Lambda[1] * lf.ubp[0] * np.exp(1j * ph) * (-1j)     # sin(wt + ph) = Re(-i e^{i(wt + ph)})
+    ub = lf.unbalance
+    ph = math.atan2(ub.sin_phase, ub.cos_phase)
+    F += lf.Lambda[0] * ub.force * np.exp(1j * ph)
+    F += lf.Lambda[1] * ub.force * np.exp(1j * ph) * (-1j)     # sin(wt + ph) = Re(-i e^{i(wt + ph)})
     Z = sys_.K - w * w * sys_.M + 1j * w * sys_.damping_matrix(w)
     return np.linalg.solve(Z, F)
 
@@ -224,7 +212,7 @@ class _Base:
 
 class FullIntegrator(_Base):
     """All FE DOFs, Newmark-beta with constant effective matrix (docs/model-formulas.md §2.3, option 2):
-    banded kernel ``kr.full_run``, or ``dense_full_run`` if S is dense (modal damping) or ``dense=True``."""
+    the ``_kernels.Banded`` record, or ``_dense_kernels.Dense`` if S is dense (modal damping) or ``dense=True``."""
 
     def __init__(self, cfg: RotorConfig, initial: str = "steady", dense: bool = False):
         self._force_dense = bool(dense)
@@ -256,9 +244,8 @@ class FullIntegrator(_Base):
     def _build(self):
         ig = self.cfg.integration
         g, b, dt = ig.gamma, ig.beta, self.dt
-        self.coef = np.array([1 / (b * dt * dt), g / (b * dt), 1 / (b * dt), 1 / (2 * b) - 1,
-                              g / b - 1, dt / 2 * (g / b - 2), g])
-        S = self.coef[0] * self.Mp + self.coef[1] * self.Dp + self.Kp
+        self.coef = newmark_constants(g, b, dt)
+        S = self.coef.a0 * self.Mp + self.coef.a1 * self.Dp + self.Kp
         n = S.shape[0]
         bw = max(abs(i - j) for i, j in zip(*np.nonzero(S)))
         self.dense = self._force_dense or bw > kr.BAND or n <= kr.BAND   # modal damping: dense C
@@ -288,15 +275,14 @@ class FullIntegrator(_Base):
         lf = self.lf
         t_start = self.t
         if self.dense:
-            bad = dense_full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a,
-                                 self.Sinv, self.Mp, self.Dp, self.Fp, lf.lrp, self.lci, lf.lval, *lf.args(),
-                                 lf.ql, lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.rhs, self.sol, out,
-                                 self.dof_limit)
+            run = run_dense
+            m = Dense(self.dt, self.coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Sinv, self.Mp,
+                      self.Dp, self.Fp, self.y1, self.y2, self.rhs, self.sol)
         else:
-            bad = kr.full_run(n_samples, self.spd, self.t, self.dt, self.coef, self.q, self.v, self.a, self.Lc,
-                              self.Uc, self.dinv, self.Md, self.Dd, self.Fp, lf.lrp, self.lci, lf.lval,
-                              *lf.args(), lf.ql, lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.rhs, out,
-                              self.dof_limit)
+            run = kr.run_banded
+            m = kr.Banded(self.dt, self.coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Lc, self.Uc,
+                          self.dinv, self.Md, self.Dd, self.Fp, self.y1, self.y2, self.rhs)
+        bad = run(n_samples, self.spd, self.t, m, lf.kernel_args, out, self.dof_limit)
         self.t = t_start + n_samples * self.spd * self.dt
         self._check(bad, out, t_start, self._worst_dof() if bad >= 0 else None)
         return out
@@ -397,17 +383,18 @@ class ReducedIntegrator(_Base):
         out = np.zeros((n_samples, len(OUT_CHANNELS)))
         lf = self.lf
         t_start = self.t
-        bad = kr.reduced_run(n_samples, self.spd, self.t, self.dt, self.zr, self.zi, self.Ar, self.Ai,
-                             self.Br, self.Bi, self.PjT, self.XrT, self.XiT, self.qs, self.Rres,
-                             *self.groups, *lf.args(), lf.ql, lf.vl, lf.fl,
-                             self.fprev, lf.diag, self.gr, self.gi, self.mw, out, self.out_limit)
+        mw = self.mw
+        m = Reduced(self.dt, self.zr, self.zi, self.Ar, self.Ai, self.Br, self.Bi, self.PjT, self.XrT, self.XiT,
+                    self.qs, self.Rres, *self.groups, self.fprev, self.gr, self.gi, mw[0], mw[1], mw[2:4].ravel(),
+                    mw[2], mw[3])
+        bad = run_reduced(n_samples, self.spd, self.t, m, lf.kernel_args, out, self.out_limit)
         self.t = t_start + n_samples * self.spd * self.dt
         self._check(bad, out, t_start)
         return out
 
 
 def _prediction_groups(cblk, mblk, q_lo, nq, nv, qs, Rres, Xq, Xv):
-    """What the reduced kernel predicts each step, grouped by block (see _kernels.reduced_run).
+    """What the reduced kernel predicts each step, grouped by block (see _reduced_kernels).
 
     ``cblk``: block of each local coordinate (-1: several), ``mblk``: block of each kept mode
     (sorted by block); ``Xq`` (nm, nl), ``Xv`` (nm, 2): the weighted local and velocity rows of

@@ -10,7 +10,7 @@ paper's elastic law. With c_s > 0 the contact is a Kelvin-Voigt element: while
 the rotor leaves the stator faster than the spring relaxes, k_s pen + c_s de/dt
 would pull, so F_N is clipped to 0 and the sample counts as out of contact (the
 massless stator surface cannot follow). ``rub_force`` is the jitted kernel used
-inside the Newmark loop; ``rub_force_py`` is its Python twin.
+inside the Newmark loop; ``rub_force_py`` is its Python twin. Parameters: the record :data:`RUB`.
 """
 from __future__ import annotations
 
@@ -19,33 +19,39 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["rub_params", "rub_force", "rub_force_py", "RUB_NPARAM"]
+from ._records import new_record, record_dtype
 
-RUB_NPARAM = 9   # [clearance, k_s, mu, R, offset_y, offset_z, omega, enabled, c_s]
+__all__ = ["RUB", "rub_params", "rub_force", "rub_force_py"]
+
+#: the rub's parameters (a record, see _records): clearance delta (m), stator stiffness k_s (N/m), friction
+#: coefficient mu, disc radius R (m), stator centre (offset_y, offset_z) (m), contact damping c_s (N s/m)
+RUB = record_dtype(clearance="f8", stiffness="f8", friction="f8", radius="f8", offset_y="f8", offset_z="f8",
+                   damping="f8", enabled="?")
 
 
-def rub_params(cfg) -> np.ndarray:
-    """Parameter vector of the rub kernel from a RotorConfig."""
+def rub_params(cfg) -> np.record:
+    """The rub record of a RotorConfig (``enabled`` False: no rub)."""
     r = cfg.rub
-    return np.array([r.clearance_m, r.stator_stiffness_n_m, r.friction, cfg.disc.radius_m,
-                     r.offset_y_m, r.offset_z_m, 2.0 * math.pi * cfg.speed_hz, 1.0 if r.enabled else 0.0,
-                     r.contact_damping_n_s_m])
+    return new_record(RUB, clearance=r.clearance_m, stiffness=r.stator_stiffness_n_m, friction=r.friction,
+                      radius=cfg.disc.radius_m, offset_y=r.offset_y_m, offset_z=r.offset_z_m,
+                      damping=r.contact_damping_n_s_m, enabled=bool(r.enabled))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def rub_force(y, z, yd, zd, p, out):
-    """Contact forces on the disc; writes out = [F_y, F_z, M_x, penetration, F_N]. Returns True in contact."""
-    ey = y - p[4]
-    ez = z - p[5]
+def rub_force(y, z, yd, zd, omega, rub, out):
+    """Contact forces on the disc at shaft speed omega (rad/s); writes out = [F_y, F_z, M_x, penetration, F_N].
+    Returns True in contact."""
+    ey = y - rub.offset_y
+    ez = z - rub.offset_z
     e = math.sqrt(ey * ey + ez * ez)
-    pen = e - p[0]
-    touching = not (pen < 0.0 or p[7] == 0.0)
+    pen = e - rub.clearance
+    touching = not (pen < 0.0 or not rub.enabled)
     fn = 0.0
     if touching:
-        fn = p[1] * pen
-        if p[8] != 0.0:
-            fn += p[8] * (ey * yd + ez * zd) / e      # contact damping c_s de/dt
-            touching = fn > 0.0                       # the stator never pulls
+        fn = rub.stiffness * pen
+        if rub.damping != 0.0:
+            fn += rub.damping * (ey * yd + ez * zd) / e      # contact damping c_s de/dt
+            touching = fn > 0.0                             # the stator never pulls
     if not touching:
         out[0] = 0.0
         out[1] = 0.0
@@ -53,9 +59,9 @@ def rub_force(y, z, yd, zd, p, out):
         out[3] = pen
         out[4] = 0.0
         return False
-    ft = p[2] * fn
+    ft = rub.friction * fn
     vt = (zd * ey - yd * ez) / e
-    slip = p[6] * p[3] + vt
+    slip = omega * rub.radius + vt
     psi = 0.0
     if slip > 0.0:
         psi = -1.0
@@ -63,23 +69,23 @@ def rub_force(y, z, yd, zd, p, out):
         psi = 1.0
     out[0] = -fn * ey / e - psi * ft * ez / e
     out[1] = -fn * ez / e + psi * ft * ey / e
-    out[2] = psi * p[3] * ft
+    out[2] = psi * rub.radius * ft
     out[3] = pen
     out[4] = fn
     return True
 
 
-def rub_force_py(y, z, yd, zd, p):
+def rub_force_py(y, z, yd, zd, omega, rub):
     """Python twin of :func:`rub_force`: returns (F_y, F_z, M_x, penetration, F_N)."""
-    ey, ez = y - p[4], z - p[5]
+    ey, ez = y - rub.offset_y, z - rub.offset_z
     e = math.hypot(ey, ez)
-    pen = e - p[0]
-    if pen < 0 or p[7] == 0:
+    pen = e - rub.clearance
+    if pen < 0 or not rub.enabled:
         return 0.0, 0.0, 0.0, pen, 0.0
-    fn = p[1] * pen + p[8] * (ey * yd + ez * zd) / e
-    if fn <= 0 and p[8] != 0:
+    fn = rub.stiffness * pen + rub.damping * (ey * yd + ez * zd) / e
+    if fn <= 0 and rub.damping != 0:
         return 0.0, 0.0, 0.0, pen, 0.0
-    ft = p[2] * fn
+    ft = rub.friction * fn
     vt = (zd * ey - yd * ez) / e
-    psi = -float(np.sign(p[6] * p[3] + vt))
-    return -fn * ey / e - psi * ft * ez / e, -fn * ez / e + psi * ft * ey / e, psi * p[3] * ft, pen, fn
+    psi = -float(np.sign(omega * rub.radius + vt))
+    return -fn * ey / e - psi * ft * ez / e, -fn * ez / e + psi * ft * ey / e, psi * rub.radius * ft, pen, fn

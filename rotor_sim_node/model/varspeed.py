@@ -32,10 +32,11 @@ import numpy as np
 
 from . import _kernels as kr
 from . import _varspeed_kernels as vk
+from ._records import new_record
 from .assembly import TX, assemble
 from .config import ConfigError, RotorConfig
 from .divergence import displacement_limit, dof_limits, worst_dof
-from .newmark import OUT_CHANNELS, LocalForces, SimulationDiverged
+from .newmark import OUT_CHANNELS, LocalForces, SimulationDiverged, newmark_constants
 from .speed_profile import SpeedProfile, parse_profile, profile_eval_py
 
 __all__ = ["VariableSpeedIntegrator", "ProfileResult", "run_profile", "check_output_rate",
@@ -115,8 +116,7 @@ class VariableSpeedIntegrator:
         self.n_steps = 0
         self.gyro_accel = bool(gyro_accel)
         self.tab = np.ascontiguousarray(table, dtype=np.float64)
-        self.ps = np.zeros(vk.PS_LEN)
-        self.ps[vk.PS_WREF] = np.nan
+        self.ps = new_record(vk.PROFILE, wref=np.nan)
         n = s.n
         comp, node = s.free % 6, s.free // 6
         block = np.where(comp == TX, 1, np.where(comp == 0, 2, 0))
@@ -131,10 +131,9 @@ class VariableSpeedIntegrator:
         self.mr = _rigid_rotation_load(cfg, s.free)[self.perm]
         ig = cfg.integration
         g, b = ig.gamma, ig.beta
-        self.coef = np.array([1 / (b * dt * dt), g / (b * dt), 1 / (b * dt), 1 / (2 * b) - 1,
-                              g / b - 1, dt / 2 * (g / b - 2), g])
-        self.S0 = self.coef[0] * self.Mp + self.coef[1] * self.Cp + self.Kp
-        S = self.S0 + self.coef[1] * 100.0 * self.Gp
+        self.coef = newmark_constants(g, b, dt)
+        self.S0 = self.coef.a0 * self.Mp + self.coef.a1 * self.Cp + self.Kp
+        S = self.S0 + self.coef.a1 * 100.0 * self.Gp
         if cfg.damping.form != "rayleigh":     # modal damping makes C dense: no banded factors
             raise ConfigError(f"damping.form = {cfg.damping.form!r} is invalid at variable speed: allowed "
                               "'rayleigh' (modal damping runs at constant speed only)")
@@ -150,9 +149,6 @@ class VariableSpeedIntegrator:
         self.dinv = np.zeros(n)
         self.y1, self.y2, self.y3 = (np.zeros(n + 2 * p) for _ in range(3))
         self.rhs = np.zeros(n)
-        self.ube = np.array([cfg.disc.mass_kg * cfg.unbalance.eccentricity_m,
-                             math.cos(math.radians(cfg.unbalance.phase_deg)),
-                             math.sin(math.radians(cfg.unbalance.phase_deg))])
         th, w, _ = self.profile_at(self.t_origin)
         self.q_static = np.linalg.solve(s.K, s.F_gravity)
         # the divergence bounds as the constant-speed integrator's (divergence)
@@ -182,19 +178,20 @@ class VariableSpeedIntegrator:
 
     def _steady(self, w: float) -> np.ndarray:
         """Complex amplitude X of the linear steady unbalance response at speed w, q = Re(X e^{i theta})."""
-        s, lf = self.sys, self.lf
-        me = self.ube[0] * w * w * complex(self.ube[1], self.ube[2])
+        s, ub = self.sys, self.lf.unbalance
+        lf = self.lf
+        me = ub.me * w * w * complex(ub.cos_phase, ub.sin_phase)
         F = lf.Lambda[0] * me + lf.Lambda[1] * me * (-1j)
         return np.linalg.solve(s.K - w * w * s.M + 1j * w * (s.C + w * s.Gt), F)
 
     def _local(self, t: float) -> np.ndarray:
         th, w, acc = self.profile_at(t)
         lf = self.lf
-        lf.ubp[0], lf.ubp[1], lf.rubp[6] = self.ube[0] * w * w, w, w
+        ub = lf.unbalance
+        ub.force, ub.omega, ub.accel = ub.me * w * w, w, acc
         lf.ql[:] = self.Lp @ self.q
         lf.vl[:] = self.Lp @ self.v
-        kr.local_forces(math.cos(th), math.sin(th), lf.ql, lf.vl, *lf.args(), lf.fl, lf.diag)
-        vk.tangential_unbalance(math.cos(th), math.sin(th), acc, self.ube, lf.fl)
+        kr.local_forces(math.cos(th), math.sin(th), lf.kernel_args)
         return self.Lp.T @ lf.fl - acc * self.mr - (acc * self.Gp @ self.q if self.gyro_accel else 0.0)
 
     def _consistent_acceleration(self) -> None:
@@ -221,8 +218,8 @@ class VariableSpeedIntegrator:
     def set_profile(self, table: np.ndarray) -> None:
         """Follow a new profile table from now on (it must continue the angle and speed of the old one)."""
         self.tab = np.ascontiguousarray(table, dtype=np.float64)
-        self.ps[vk.PS_SEG] = 0.0
-        self.ps[vk.PS_WREF] = np.nan
+        self.ps.seg = 0
+        self.ps.wref = np.nan
 
     # ------------------------------------------------------------------ stepping
     def advance(self, n_samples: int) -> np.ndarray:
@@ -230,12 +227,10 @@ class VariableSpeedIntegrator:
         out = np.zeros((n_samples, len(OUT_CHANNELS)))
         lf = self.lf
         t_start = self.t
-        bad = vk.varspeed_full_run(n_samples, self.spd, self.n_steps, self.t_origin, self.dt, self.tab, self.ps,
-                                   self.coef, self.q, self.v, self.a, self.S0, self.Gp, self.LU, self.Lc, self.Uc,
-                                   self.dinv, self.Md, self.Cd, self.Gd, self.Dd, self.Fp, self.mr, lf.lrp, self.lci,
-                                   lf.lval, self.ube, lf.ubp, lf.rubp, lf.crack_on, lf.ck, lf.mask, lf.work, lf.ql,
-                                   lf.vl, lf.fl, lf.diag, self.y1, self.y2, self.y3, self.rhs, out, self.dof_limit,
-                                   self.gyro_accel)
+        m = vk.VarSpeed(self.dt, self.coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Lc, self.Uc,
+                        self.dinv, self.Md, self.Cd, self.Gd, self.Dd, self.Fp, self.mr, self.y1, self.y2, self.y3,
+                        self.rhs, self.tab, self.ps, self.S0, self.Gp, self.LU, self.gyro_accel)
+        bad = vk.varspeed_run(n_samples, self.spd, self.n_steps, self.t_origin, m, lf.kernel_args, out, self.dof_limit)
         self.n_steps += n_samples * self.spd
         if bad >= 0:
             t_bad = t_start + (bad + 1) * self.spd * self.dt
