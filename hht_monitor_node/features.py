@@ -372,7 +372,7 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     sizes = [a.size for a in (y, z, t) if a is not None]
     if len(set(sizes)) != 1:
         fail("lateral_y, lateral_z, torsional", tuple(None if a is None else a.size for a in (y, z, t)),
-              "arrays of the same length")
+             "arrays of the same length")
     if torsional_hz is not None:
         torsional_hz = check_rate(torsional_hz, "torsional_hz")
     if f_rot >= fs / 8:
