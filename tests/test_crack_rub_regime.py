@@ -7,6 +7,7 @@ import pytest
 
 from rotor_hht.studies import crack_rub_regime as C
 from rotor_hht.studies import rub_regime as R
+from rotor_hht.studies import rub_waveform as W
 
 
 def _contact(revs):
@@ -19,14 +20,14 @@ def _contact(revs):
 
 
 def test_contact_arcs_count_a_span_through_zero_once():
-    a = C.contact_arcs(_contact([[(60, 290)], [(0, 20), (100, 102), (300, 359)]]))
+    a = W.contact_arcs(_contact([[(60, 290)], [(0, 20), (100, 102), (300, 359)]]))
     # revolution 2: 300-359 and 0-20 are one 81-degree arc through 0 deg, plus a bounce
     assert a["spans_per_rev"] == [1, 2]
     assert a["longest_arc_deg"] == [81, 231]
     assert a["arc_last_deg"] == [300, 20]
-    full = C.contact_arcs(np.ones(720, dtype=bool))
+    full = W.contact_arcs(np.ones(720, dtype=bool))
     assert full["spans_per_rev"] == [1, 1] and full["longest_arc_deg"] == [360, 360]
-    none = C.contact_arcs(np.zeros(720, dtype=bool))
+    none = W.contact_arcs(np.zeros(720, dtype=bool))
     assert none["spans_per_rev"] == [0, 0] and none["arc_last_deg"] is None
 
 

@@ -10,7 +10,8 @@ These maps run the paper's ``crack_rub`` case over the fields the rub maps of
 damping, stator offset, speed +-5 %), with that module's machinery: the same point
 runner (``evaluate_point``: reduced model, warm-up of 10 first-mode time constants,
 32 steady revolutions), the same resumable JSON-lines store (``run_map``) and the
-same summary fields, plus the contact arcs of every revolution (:func:`contact_arcs`).
+same summary fields, plus the contact arcs of every revolution
+(:func:`rotor_hht.studies.rub_waveform.contact_arcs`).
 The torsional ratio stays at the preset's 2 % (with the crack the lateral motion
 depends on it). ``crack_rub_joint_*`` maps hold the rub and the crack_rub case at
 the same settings, to answer whether one setting gives both paper regimes;
@@ -28,8 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from rotor_hht.studies import rub_regime as rr
+from rotor_hht.studies.rub_waveform import contact_arcs, contact_envelope
 
-__all__ = ["CRACK_RUB_MAPS", "CRACK_RUB_TITLES", "FRAGILITY_MAPS", "MIN_ARC_DEG", "contact_arcs", "draw",
+__all__ = ["CRACK_RUB_MAPS", "CRACK_RUB_TITLES", "FRAGILITY_MAPS", "MIN_ARC_DEG", "draw",
            "fragility_report", "joint_figure", "joint_report", "long_arc_period1", "main", "paper_like",
            "summarise_crack_rub", "torsion_decay", "verify_report"]
 
@@ -40,34 +42,6 @@ FIXED = {"damping.torsional_ratio": 0.02}
 #: offsets of the broad maps [m]: from a few short bounces per revolution (the cracked orbit, about
 #: 12 um in radius, first touches the stator at about -11 um) to permanent contact (from 2.3-2.8 um)
 OFFSETS = rr._um(-4.0, 3.0, 0.1)
-
-
-def contact_arcs(contact) -> dict:
-    """Per revolution, the contact spans on the circle (a span running through 0 deg counts once):
-    their number (min, max over the revolutions), the longest span's length in degrees (min, max;
-    360 = permanent contact) and the (first, last) degree of the last revolution's longest span."""
-    from rotor_hht.studies.rub_waveform import contact_spans
-    counts, longest, last = [], [], None
-    for spans in contact_spans(contact):
-        s = list(spans)
-        if len(s) > 1 and s[0][0] == 0 and s[-1][1] == 359:
-            s = [(s[-1][0], s[0][1])] + s[1:-1]
-        lengths = [(b - a) % 360 + 1 for a, b in s]
-        counts.append(len(s))
-        longest.append(max(lengths, default=0))
-        last = list(s[int(np.argmax(lengths))]) if s else None
-    return {"spans_per_rev": [min(counts), max(counts)], "longest_arc_deg": [min(longest), max(longest)],
-            "arc_last_deg": last}
-
-
-def contact_envelope(spans) -> list[int] | None:
-    """[first, last] degree of one revolution's contact (its spans as (first, last) pairs): from the end
-    of the longest contact-free gap on the circle to its start; None without contact."""
-    s = sorted(tuple(x) for x in spans)
-    if not s:
-        return None
-    gap, i = max(((s[(i + 1) % len(s)][0] - s[i][1] - 1) % 360, i) for i in range(len(s)))
-    return [0, 359] if gap == 0 else [s[(i + 1) % len(s)][0], s[i][1]]
 
 
 def _in_contact_every_rev(r: dict) -> bool:
@@ -186,7 +160,7 @@ def joint_report(name: str, recs: list[dict]) -> str:
     paper-like, or failing that long-arc period-1."""
     by = {}
     for r in recs:
-        by.setdefault(rr._key(r["point"].get("changes", {})), {})[r["point"].get("case", "rub")] = r
+        by.setdefault(rr.record_key(r["point"].get("changes", {})), {})[r["point"].get("case", "rub")] = r
     pairs = [(d["rub"], d["crack_rub"]) for d in by.values() if "rub" in d and "crack_rub" in d]
     q = [(a, b) for a, b in pairs if rr.qualifies(a)]
     lines = [f"{name}: {len(pairs)} settings; rub reaches its target at {len(q)}; of these crack_rub is "
@@ -425,8 +399,8 @@ def verify_report(changes: dict, workers: int | None = 1) -> str:
 
 
 def _records(name: str, out_dir) -> list[dict]:
-    want = {rr._key(p) for p in rr.map_points(name)["points"]}
-    return [r for r in rr.load_map(Path(out_dir) / f"{name}.jsonl") if rr._key(r["point"]) in want]
+    want = {rr.record_key(p) for p in rr.map_points(name)["points"]}
+    return [r for r in rr.load_map(Path(out_dir) / f"{name}.jsonl") if rr.record_key(r["point"]) in want]
 
 
 def draw(out_dir, fig_dir, names) -> list[Path]:
@@ -443,6 +417,9 @@ def draw(out_dir, fig_dir, names) -> list[Path]:
             path = fig_dir / f"{n if n.startswith('crack_rub_') else 'crack_rub_' + n}.png"
             out.append((joint_figure if "rub" in cases else figure)(recs, spec["x"], spec["y"], title, path))
     return out
+
+
+rr.register_maps({**CRACK_RUB_MAPS, **FRAGILITY_MAPS})
 
 
 def main(argv=None) -> int:

@@ -1,6 +1,6 @@
 """Maps of the rub case's steady regime over the parameters the paper leaves open.
 
-    python -m rotor_hht.studies.rub_regime --out DIR [--maps a,b] [--workers 2] [--figures DIR]
+    python -m rotor_hht.studies.regimes --out DIR [--maps a,b] [--workers 2] [--figures DIR]
 
 Each map is a grid of points; each point is the paper's ``rub`` case with a few
 fields changed (stator offset, damping ratio and form, contact damping, speed,
@@ -20,21 +20,20 @@ rub motion does not depend on the latter). Maps run the reduced model;
 the preset with the full order, at 2x and 4x the step count, with other mode counts and
 from rest. ``--cases`` prints the four paper cases at a preset (``--preset``),
 ``--basin`` which attractor scaled starts reach. The crack_rub maps of
-:mod:`rotor_hht.studies.crack_rub_regime` are maps of this study too (``all_maps``).
+:mod:`rotor_hht.studies.crack_rub_regime` are maps of this study too (it registers
+them: ``register_maps``, ``all_maps``); :mod:`rotor_hht.studies.regimes` is the command line of both.
 docs/rub_regime.md shows and explains the results.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["BASE", "BUBBLE", "LIGHT", "MAPS", "all_maps", "MAP_TITLES", "PRESET", "basin_scan", "evaluate_batch", "evaluate_point",
-           "format_point", "interference_m", "load_map", "main", "map_points", "paper_cases_report", "qualifies",
+__all__ = ["BASE", "BUBBLE", "LIGHT", "MAPS", "all_maps", "register_maps", "MAP_TITLES", "PRESET", "basin_scan", "evaluate_batch", "evaluate_point",
+           "format_point", "interference_m", "load_map", "map_points", "record_key", "paper_cases_report", "qualifies",
            "run_map", "statistics_report", "summarise", "warmup_revolutions"]
 
 #: Mapped fields at their values of the earlier preset (the paper's stated values where it gives any).
@@ -115,7 +114,7 @@ def evaluate_point(point: dict) -> dict:
         res = run(cfg, int(point.get("revolutions", 32)), model=point.get("model", "reduced"),
                   initial=point.get("initial", "steady"))
         rec.update(summary(res))
-        from rotor_hht.studies.crack_rub_regime import contact_arcs
+        from rotor_hht.studies.rub_waveform import contact_arcs
         rec.update(contact_arcs(res.contact))
     except Exception as exc:          # noqa: BLE001 - a diverged point is a result of the map
         rec["error"] = f"{type(exc).__name__}: {exc}"
@@ -160,10 +159,22 @@ def map_points(name: str) -> dict:
     return maps[name]()
 
 
+#: maps of studies built on this one, by name (:func:`register_maps`; crack_rub_regime adds its own)
+_REGISTERED: dict = {}
+
+
+def register_maps(maps: dict) -> None:
+    """Make the maps of a study built on this one (name -> points function) known to :func:`map_points`
+    and :func:`run_map` (the crack_rub study registers its maps when it is imported)."""
+    clash = set(maps) & set(MAPS)
+    if clash:
+        raise ValueError(f"maps = {sorted(clash)!r} are invalid: allowed names that no rub map has")
+    _REGISTERED.update(maps)
+
+
 def all_maps() -> dict:
-    """MAPS and the crack_rub and preset-window maps of :mod:`rotor_hht.studies.crack_rub_regime`."""
-    from rotor_hht.studies.crack_rub_regime import CRACK_RUB_MAPS, FRAGILITY_MAPS
-    return {**MAPS, **CRACK_RUB_MAPS, **FRAGILITY_MAPS}
+    """MAPS and the registered maps (those of :mod:`rotor_hht.studies.crack_rub_regime` once imported)."""
+    return {**MAPS, **_REGISTERED}
 
 
 MAPS = {
@@ -325,7 +336,7 @@ def load_map(path) -> list[dict]:
     return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
 
 
-def _key(point: dict) -> str:
+def record_key(point: dict) -> str:
     return json.dumps(point, sort_keys=True)
 
 
@@ -336,8 +347,8 @@ def run_map(name: str, out_dir, workers: int | None = 2, progress: bool = True) 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{name}.jsonl"
-    done = {_key(r["point"]) for r in load_map(path)}
-    todo = [p for p in spec["points"] if _key(p) not in done]
+    done = {record_key(r["point"]) for r in load_map(path)}
+    todo = [p for p in spec["points"] if record_key(p) not in done]
     if todo:
         with path.open("a", encoding="utf-8") as fh:
             def store(first, recs):
@@ -346,8 +357,8 @@ def run_map(name: str, out_dir, workers: int | None = 2, progress: bool = True) 
                 fh.flush()
             run_batches(evaluate_batch, todo, workers=workers, batch_size=max(1, min(8, len(todo) // 8 or 1)),
                         progress=progress, desc=name, on_batch=store)
-    want = {_key(p) for p in spec["points"]}
-    return [r for r in load_map(path) if _key(r["point"]) in want]
+    want = {record_key(p) for p in spec["points"]}
+    return [r for r in load_map(path) if record_key(r["point"]) in want]
 
 
 def paper_cases_report(revolutions: int = 16, model: str = "full", name: str = "paper") -> str:
@@ -422,67 +433,3 @@ def basin_scan(changes: dict | None = None, scales=BASIN_SCALES, warm: int = 120
     out = [f"basin scan {changes or 'at the preset'}:"]
     out += [f"  start x {sc:g}: period {p}, 1/2X {100 * h:.2f} %" for sc, (p, h) in zip(scales, res)]
     return "\n".join(out)
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m rotor_hht.studies.rub_regime", description=__doc__.split("\n")[0])
-    ap.add_argument("--out", required=True, help="directory of the map records (<map>.jsonl)")
-    ap.add_argument("--maps", default=",".join(all_maps()), help="comma-separated map names (default: all)")
-    ap.add_argument("--workers", type=int, default=2, help="Dask worker processes; 0 = serial (default 2)")
-    ap.add_argument("--figures", default=None, help="also draw the figures into this directory")
-    ap.add_argument("--no-run", action="store_true", help="only draw figures from stored records")
-    ap.add_argument("--cases", action="store_true",
-                    help="also print the four paper cases at the preset (full order, 16 revolutions) and "
-                         "crack_rub's full vs reduced statistics")
-    ap.add_argument("--preset", default="paper", help="the preset --cases reports (default paper; "
-                                                       "paper_light_damping: the island)")
-    ap.add_argument("--basin", action="store_true",
-                    help="also print which attractor the preset reaches from scaled starts (reduced model)")
-    ap.add_argument("--every-figure", action="store_true",
-                    help="draw both figures of every map (default: those docs/rub_regime.md shows)")
-    args = ap.parse_args(argv)
-    names = [n for n in args.maps.split(",") if n]
-    for n in names:
-        if n not in all_maps():
-            print(f"error: --maps: {n!r} is not a map; allowed: {', '.join(all_maps())}", file=sys.stderr)
-            return 2
-    if not args.no_run:
-        for n in names:
-            run_map(n, args.out, workers=args.workers)
-    for n in names:
-        spec = map_points(n)
-        want = {_key(p) for p in spec["points"]}
-        recs = [r for r in load_map(Path(args.out) / f"{n}.jsonl") if _key(r["point"]) in want]
-        if not recs:
-            continue
-        cases = {r["point"].get("case", "rub") for r in recs}
-        if "crack_rub" in cases:            # crack_rub_regime's maps: its summaries
-            from rotor_hht.studies.crack_rub_regime import joint_report, summarise_crack_rub
-            print((joint_report if "rub" in cases else summarise_crack_rub)(n, recs))
-        else:
-            print(summarise(n, recs))
-        if spec.get("figure", True) is False:
-            for r in recs:
-                print("  " + format_point(r))
-    if args.cases:
-        from rotor_sim_node.model.config import PRESETS
-        if args.preset not in PRESETS:
-            print(f"error: --preset: {args.preset!r} is not a preset; allowed: {', '.join(PRESETS)}", file=sys.stderr)
-            return 2
-        print(paper_cases_report(name=args.preset))
-        print(statistics_report(name=args.preset))
-    if args.basin:
-        print(basin_scan(workers=args.workers))
-        print(basin_scan(LIGHT, workers=args.workers))
-    if args.figures:
-        from rotor_hht.studies.crack_rub_regime import draw
-        from rotor_hht.studies.rub_regime_figures import draw_all, preset_response
-        for path in draw_all(args.out, args.figures, names, every=args.every_figure) + draw(args.out, args.figures,
-                                                                                            names):
-            print(path)
-        print(preset_response(Path(args.figures) / "rub_preset_period2.png"))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -29,7 +29,7 @@ import numpy as np
 from rotor_sim_node.model.periodicity import detect_period, period_residuals
 
 __all__ = ["DEG_PER_REV", "revolutions", "poincare", "mismatch", "period", "order_amplitudes",
-           "half_x_ratio", "half_order_ratio", "contact_spans", "summary"]
+           "half_x_ratio", "half_order_ratio", "contact_spans", "summary", "contact_arcs", "contact_envelope"]
 
 DEG_PER_REV = 360
 
@@ -131,3 +131,30 @@ def summary(res, tol: float = 1e-3, max_period: int = 8) -> dict:
         "spans_deg": spans[-max(2, p):] if p else spans[-2:],
         "peak_normal_force_n": float(np.max(res.normal_force_n)),
     }
+
+
+def contact_arcs(contact) -> dict:
+    """Per revolution, the contact spans on the circle (a span running through 0 deg counts once):
+    their number (min, max over the revolutions), the longest span's length in degrees (min, max;
+    360 = permanent contact) and the (first, last) degree of the last revolution's longest span."""
+    counts, longest, last = [], [], None
+    for spans in contact_spans(contact):
+        s = list(spans)
+        if len(s) > 1 and s[0][0] == 0 and s[-1][1] == 359:
+            s = [(s[-1][0], s[0][1])] + s[1:-1]
+        lengths = [(b - a) % 360 + 1 for a, b in s]
+        counts.append(len(s))
+        longest.append(max(lengths, default=0))
+        last = list(s[int(np.argmax(lengths))]) if s else None
+    return {"spans_per_rev": [min(counts), max(counts)], "longest_arc_deg": [min(longest), max(longest)],
+            "arc_last_deg": last}
+
+
+def contact_envelope(spans) -> list[int] | None:
+    """[first, last] degree of one revolution's contact (its spans as (first, last) pairs): from the end
+    of the longest contact-free gap on the circle to its start; None without contact."""
+    s = sorted(tuple(x) for x in spans)
+    if not s:
+        return None
+    gap, i = max(((s[(i + 1) % len(s)][0] - s[i][1] - 1) % 360, i) for i in range(len(s)))
+    return [0, 359] if gap == 0 else [s[(i + 1) % len(s)][0], s[i][1]]
