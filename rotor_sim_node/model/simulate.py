@@ -29,14 +29,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .config import MAX_SPEED_HZ, ConfigError, RotorConfig
 from .newmark import OUT_CHANNELS, SimulationDiverged, make_integrator
 
-__all__ = ["Result", "run", "Stream", "SimulationDiverged", "CHANNELS", "MAX_REVOLUTIONS", "MAX_SPEED_HZ",
-           "check_speed", "check_revolutions"]
+if TYPE_CHECKING:
+    from .speed_profile import SpeedProfile
+
+__all__ = ["Result", "run", "Stream", "RunTimeChanges", "SimulationDiverged", "CHANNELS", "MAX_REVOLUTIONS",
+           "MAX_SPEED_HZ", "check_speed", "check_revolutions", "advance_blocks"]
 
 #: longest batch run (revolutions after the warm-up): 10^5 revolutions are 3.6e7 samples, ~2 GB of output
 MAX_REVOLUTIONS = 100_000.0
@@ -47,10 +51,12 @@ CHANNELS = ("time_s", "shaft_angle_deg", "lateral_y_m", "lateral_z_m", "torsiona
 
 @dataclass
 class Result:
-    """Output of :func:`run`: one sample per degree after the warm-up."""
+    """Simulated samples: of :func:`run`, one per degree after the warm-up; of ``varspeed.run_profile``,
+    at a fixed rate from the start of the speed profile, with the speed of each sample (``speed_hz``)
+    and the profile."""
 
     time_s: np.ndarray
-    shaft_angle_deg: np.ndarray
+    shaft_angle_deg: np.ndarray       # at variable speed the keyphasor: exact integral of the speed, 0 at t = 0
     lateral_y_m: np.ndarray
     lateral_z_m: np.ndarray
     torsional_rad: np.ndarray
@@ -62,10 +68,40 @@ class Result:
     config: RotorConfig = field(repr=False)
     #: integration time of the first sample, from the start of the warm-up (s)
     start_time_s: float = 0.0
+    #: variable speed only: the shaft speed at each sample (Hz) and the profile
+    speed_hz: np.ndarray | None = None
+    profile: SpeedProfile | None = None
+
+    @classmethod
+    def from_samples(cls, out: np.ndarray, time_s: np.ndarray, shaft_angle_deg: np.ndarray, **fields) -> "Result":
+        """A Result of the integrators' output rows ``out`` (newmark.OUT_CHANNELS) and the other ``fields``."""
+        o = {c: out[:, i] for i, c in enumerate(OUT_CHANNELS)}
+        return cls(time_s=time_s, shaft_angle_deg=shaft_angle_deg, lateral_y_m=o["lateral_y_m"],
+                   lateral_z_m=o["lateral_z_m"], torsional_rad=o["torsional_rad"], contact=o["contact"] > 0.5,
+                   crack_open_fraction=o["crack_open_fraction"], penetration_m=o["penetration_m"],
+                   normal_force_n=o["normal_force_n"], **fields)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The channels as a dict (what ``rotor-hht simulate`` writes to .npz)."""
-        return {k: getattr(self, k) for k in CHANNELS + ("penetration_m", "normal_force_n")}
+        """The channels as a dict (what ``rotor-hht simulate`` writes to .npz); speed_hz at variable speed."""
+        names = CHANNELS[:2] + (("speed_hz",) if self.speed_hz is not None else ()) + CHANNELS[2:] \
+            + ("penetration_m", "normal_force_n")
+        return {k: getattr(self, k) for k in names}
+
+
+def advance_blocks(integ, n: int, block: int, bar=None, per: float = 1.0, keep: bool = True) -> np.ndarray | None:
+    """Advance the integrator ``integ`` by n samples, ``block`` at a time (a progress ``bar`` moves by
+    k / per); the output rows concatenated (None if not ``keep`` or n = 0)."""
+    outs = []
+    done = 0
+    while done < n:
+        k = min(block, n - done)
+        o = integ.advance(k)
+        if keep:
+            outs.append(o)
+        done += k
+        if bar:
+            bar.update(k / per)
+    return np.concatenate(outs) if outs else None
 
 
 def _progress(total: int, enabled: bool, desc: str):
@@ -109,37 +145,36 @@ def run(cfg: RotorConfig, revolutions: float = 4, model: str | None = None, prog
     warm = int(round(cfg.integration.warmup_revolutions * 360))
     n = int(round(revolutions * 360))
     bar = _progress(int(math.ceil((warm + n) / 360)), progress and (warm + n) > 360 * 40, "simulate")
-    block = 360
-    done = 0
-    while done < warm:
-        k = min(block, warm - done)
-        integ.advance(k)
-        done += k
-        if bar:
-            bar.update(k / 360)
-    outs = []
-    done = 0
-    while done < n:
-        k = min(block, n - done)
-        outs.append(integ.advance(k))
-        done += k
-        if bar:
-            bar.update(k / 360)
+    advance_blocks(integ, warm, 360, bar, 360, keep=False)
+    out = advance_blocks(integ, n, 360, bar, 360)
     if bar:
         bar.close()
-    out = np.concatenate(outs)
     k = np.arange(n)
     t = k / cfg.sample_rate_hz               # as Stream: 0 at the first output sample
     ang = k * 1.0                            # degrees turned since the first output sample
-    o = {c: out[:, i] for i, c in enumerate(OUT_CHANNELS)}
-    return Result(time_s=t, shaft_angle_deg=ang, lateral_y_m=o["lateral_y_m"], lateral_z_m=o["lateral_z_m"],
-                  torsional_rad=o["torsional_rad"], contact=o["contact"] > 0.5,
-                  crack_open_fraction=o["crack_open_fraction"], penetration_m=o["penetration_m"],
-                  normal_force_n=o["normal_force_n"], sample_rate_hz=cfg.sample_rate_hz, config=cfg,
-                  start_time_s=(warm + 1) * integ.spd * integ.dt)
+    return Result.from_samples(out, t, ang, sample_rate_hz=cfg.sample_rate_hz, config=cfg,
+                               start_time_s=(warm + 1) * integ.spd * integ.dt)
 
 
-class Stream:
+class RunTimeChanges:
+    """The run-time changes every stream takes (simulate.Stream, speed_stream.VariableSpeedStream): a
+    configuration change that keeps the model's structure, applied by the stream's ``_rebuild(**changes)``
+    with the physical state carried over."""
+
+    def _rebuild(self, **changes) -> None:
+        raise NotImplementedError
+
+    def set_clearance(self, clearance_m: float) -> None:
+        self._rebuild(**{"rub.clearance_m": clearance_m})
+
+    def set_unbalance(self, eccentricity_m: float, phase_deg: float | None = None) -> None:
+        ch = {"unbalance.eccentricity_m": eccentricity_m}
+        if phase_deg is not None:
+            ch["unbalance.phase_deg"] = phase_deg
+        self._rebuild(**ch)
+
+
+class Stream(RunTimeChanges):
     """Streaming simulator: ``next(n)`` returns the next n samples and keeps the state.
 
     ``model``: "full" or "reduced" (default: ``cfg.integration.model``, as :func:`run`). The warm-up runs on
@@ -223,15 +258,6 @@ class Stream:
         """Change the spin speed; the sample rate follows (one sample per degree)."""
         check_speed(speed_hz)
         self._rebuild(speed_hz=speed_hz)
-
-    def set_clearance(self, clearance_m: float) -> None:
-        self._rebuild(**{"rub.clearance_m": clearance_m})
-
-    def set_unbalance(self, eccentricity_m: float, phase_deg: float | None = None) -> None:
-        ch = {"unbalance.eccentricity_m": eccentricity_m}
-        if phase_deg is not None:
-            ch["unbalance.phase_deg"] = phase_deg
-        self._rebuild(**ch)
 
     def set_crack(self, depth_ratio: float) -> None:
         """A crack that appears (from none) or deepens at run time: depth a/d, 0 removes it. The

@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from msgs_util.errors import fail
+
 from .config import MAX_SPEED_HZ, ConfigError  # one speed limit for constant and variable speed
 
 __all__ = ["SpeedProfile", "parse_profile", "LINEAR", "EXPONENTIAL"]
@@ -43,17 +45,13 @@ LINEAR, EXPONENTIAL = 0, 1
 TWO_PI = 2.0 * math.pi
 
 
-def _fail(name: str, value, allowed: str):
-    raise ConfigError(f"{name} = {value!r} is invalid: allowed {allowed}")
-
-
 def _speed(name: str, value) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        _fail(name, value, "a speed in Hz (a number)")
+        fail(name, value, "a speed in Hz (a number)", ConfigError)
     if not (math.isfinite(v) and 0.0 < v <= MAX_SPEED_HZ):
-        _fail(name, value, f"a finite speed > 0 and <= {MAX_SPEED_HZ:g} Hz")
+        fail(name, value, f"a finite speed > 0 and <= {MAX_SPEED_HZ:g} Hz", ConfigError)
     return v
 
 
@@ -61,9 +59,9 @@ def _duration(name: str, value) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        _fail(name, value, "a duration in s (a number)")
+        fail(name, value, "a duration in s (a number)", ConfigError)
     if not (math.isfinite(v) and v > 0.0):
-        _fail(name, value, "a finite duration > 0 s")
+        fail(name, value, "a finite duration > 0 s", ConfigError)
     return v
 
 
@@ -103,7 +101,7 @@ class SpeedProfile:
         f1 = _speed("speed_profile.end_hz", f1_hz)
         tau = _duration("speed_profile.time_constant_s", tau_s)
         if not f1 < f0:
-            _fail("speed_profile.end_hz", f1_hz, f"a speed below the start speed {f0:g} Hz (a coast-down)")
+            fail("speed_profile.end_hz", f1_hz, f"a speed below the start speed {f0:g} Hz (a coast-down)", ConfigError)
         return cls((0.0,), (f0,), (EXPONENTIAL,), (tau,), tau * math.log(f0 / f1), f"coast:{f0:g}:{f1:g}:{tau:g}")
 
     @classmethod
@@ -112,16 +110,16 @@ class SpeedProfile:
         t = [float(x) for x in times_s]
         f = [float(x) for x in speeds_hz]
         if len(t) != len(f) or len(t) < 2:
-            _fail(f"{source}: points", len(t), "at least two (time_s, speed_hz) rows")
+            fail(f"{source}: points", len(t), "at least two (time_s, speed_hz) rows", ConfigError)
         for i, (ti, fi) in enumerate(zip(t, f)):
             if not math.isfinite(ti):
-                _fail(f"{source}: row {i + 1} time_s", ti, "a finite time in s")
+                fail(f"{source}: row {i + 1} time_s", ti, "a finite time in s", ConfigError)
             _speed(f"{source}: row {i + 1} speed_hz", fi)
         if t[0] != 0.0:
-            _fail(f"{source}: row 1 time_s", t[0], "0 (the profile starts at time 0)")
+            fail(f"{source}: row 1 time_s", t[0], "0 (the profile starts at time 0)", ConfigError)
         for i in range(1, len(t)):
             if not t[i] > t[i - 1]:
-                _fail(f"{source}: row {i + 1} time_s", t[i], f"a time after row {i} ({t[i - 1]:g} s)")
+                fail(f"{source}: row {i + 1} time_s", t[i], f"a time after row {i} ({t[i - 1]:g} s)", ConfigError)
         acc = tuple((f[i + 1] - f[i]) / (t[i + 1] - t[i]) for i in range(len(t) - 1))
         return cls(tuple(t[:-1]), tuple(f[:-1]), (LINEAR,) * len(acc), acc, t[-1], source)
 
@@ -214,7 +212,7 @@ def _read_table(path: Path) -> SpeedProfile:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        _fail("speed_profile", str(path), f"a readable text file ({exc})")
+        fail("speed_profile", str(path), f"a readable text file ({exc})", ConfigError)
     times, speeds = [], []
     for lineno, line in enumerate(text.splitlines(), 1):
         body = line.split("#", 1)[0].strip()
@@ -222,13 +220,13 @@ def _read_table(path: Path) -> SpeedProfile:
             continue
         parts = [p for p in body.replace(",", " ").replace(";", " ").split() if p]
         if len(parts) != 2:
-            _fail(f"{path}: line {lineno}", line.strip(), "two columns: time_s speed_hz")
+            fail(f"{path}: line {lineno}", line.strip(), "two columns: time_s speed_hz", ConfigError)
         try:
             t, f = float(parts[0]), float(parts[1])
         except ValueError:
             if not times and not speeds:              # a header line
                 continue
-            _fail(f"{path}: line {lineno}", line.strip(), "two numbers: time_s speed_hz")
+            fail(f"{path}: line {lineno}", line.strip(), "two numbers: time_s speed_hz", ConfigError)
         times.append(t)
         speeds.append(f)
     return SpeedProfile.piecewise(times, speeds, source=str(path))
@@ -239,7 +237,7 @@ def parse_profile(spec) -> SpeedProfile:
     if isinstance(spec, SpeedProfile):
         return spec
     if not isinstance(spec, str) or not spec.strip():
-        _fail("speed_profile", spec, "constant:F:T, ramp:F0:F1:T, coast:F0:F1:TAU or a table file")
+        fail("speed_profile", spec, "constant:F:T, ramp:F0:F1:T, coast:F0:F1:TAU or a table file", ConfigError)
     s = spec.strip()
     head, sep, rest = s.partition(":")
     forms = {"constant": (2, SpeedProfile.constant, "constant:F:T"),
@@ -249,10 +247,10 @@ def parse_profile(spec) -> SpeedProfile:
         n, make, form = forms[head]
         args = rest.split(":")
         if len(args) != n:
-            _fail("speed_profile", spec, f"{form} ({n} numbers after '{head}:')")
+            fail("speed_profile", spec, f"{form} ({n} numbers after '{head}:')", ConfigError)
         prof = make(*args)
         return prof
     path = Path(s)
     if path.is_file():
         return _read_table(path)
-    _fail("speed_profile", spec, "constant:F:T, ramp:F0:F1:T, coast:F0:F1:TAU or an existing table file")
+    fail("speed_profile", spec, "constant:F:T, ramp:F0:F1:T, coast:F0:F1:TAU or an existing table file", ConfigError)

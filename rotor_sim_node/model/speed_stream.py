@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from .config import ConfigError, RotorConfig
-from .simulate import Stream
+from .simulate import RunTimeChanges, Stream
 from .speed_profile import SpeedProfile
 from .varspeed import MIN_SAMPLES_PER_REV, VariableSpeedIntegrator, check_output_rate
 
@@ -54,8 +54,9 @@ def _check_accel(value) -> float:
     return float(value)
 
 
-class VariableSpeedStream:
-    """``next(n)`` at a fixed rate; ``set_speed`` ramps (see the module notes)."""
+class VariableSpeedStream(RunTimeChanges):
+    """``next(n)`` at a fixed rate; ``set_speed`` ramps (see the module notes); ``set_clearance`` and
+    ``set_unbalance`` as every stream (simulate.RunTimeChanges)."""
 
     def __init__(self, cfg: RotorConfig, model: str = "reduced", *, output_rate_hz: float = 5270.4,
                  max_accel_hz_s: float = 2.0, initial: str = "steady", lazy: bool = False):
@@ -230,15 +231,6 @@ class VariableSpeedStream:
         new.set_state(q, v)
         self.cfg = cfg
         self._vs = new
-
-    def set_clearance(self, clearance_m: float) -> None:
-        self._rebuild(**{"rub.clearance_m": clearance_m})
-
-    def set_unbalance(self, eccentricity_m: float, phase_deg: float | None = None) -> None:
-        ch = {"unbalance.eccentricity_m": eccentricity_m}
-        if phase_deg is not None:
-            ch["unbalance.phase_deg"] = phase_deg
-        self._rebuild(**ch)
 
 
 def _hold(t0: float, theta0: float, w: float) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Variable-speed integration (run-up, coast-down) and its batch run at a fixed output rate.
 
     prof = parse_profile("ramp:5:50:20")
-    res = run_profile(cfg, prof, output_rate_hz=5270.4)    # ProfileResult: arrays incl. speed_hz
+    res = run_profile(cfg, prof, output_rate_hz=5270.4)    # simulate.Result: arrays incl. speed_hz
 
 The speed w(t) follows a :class:`~rotor_sim_node.model.speed_profile.SpeedProfile`; the shaft
 angle theta(t) is its exact integral (closed forms per segment). Terms that follow the speed
@@ -26,7 +26,6 @@ Start: the linear steady state at the initial speed (phase-correct at the start 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,9 +36,10 @@ from .assembly import TX, assemble
 from .config import ConfigError, RotorConfig
 from .divergence import displacement_limit, dof_limits, worst_dof
 from .newmark import OUT_CHANNELS, LocalForces, SimulationDiverged, newmark_constants
-from .speed_profile import SpeedProfile, parse_profile, profile_eval_py
+from .simulate import Result, advance_blocks
+from .speed_profile import parse_profile, profile_eval_py
 
-__all__ = ["VariableSpeedIntegrator", "ProfileResult", "run_profile", "check_output_rate",
+__all__ = ["VariableSpeedIntegrator", "run_profile", "check_output_rate",
            "DEFAULT_OUTPUT_RATE_HZ", "MIN_SAMPLES_PER_REV"]
 
 DEFAULT_OUTPUT_RATE_HZ = 5270.4      # the paper's 360 x 14.64 Hz
@@ -242,34 +242,9 @@ class VariableSpeedIntegrator:
         return out
 
 
-@dataclass
-class ProfileResult:
-    """Output of :func:`run_profile`: samples at a fixed rate from t = 0, the profile's start."""
-
-    time_s: np.ndarray
-    shaft_angle_deg: np.ndarray       # the keyphasor: exact integral of the speed, 0 at t = 0
-    speed_hz: np.ndarray
-    lateral_y_m: np.ndarray
-    lateral_z_m: np.ndarray
-    torsional_rad: np.ndarray
-    contact: np.ndarray
-    crack_open_fraction: np.ndarray
-    penetration_m: np.ndarray
-    normal_force_n: np.ndarray
-    sample_rate_hz: float
-    profile: SpeedProfile
-    config: RotorConfig = field(repr=False)
-
-    CHANNELS = ("time_s", "shaft_angle_deg", "speed_hz", "lateral_y_m", "lateral_z_m", "torsional_rad",
-                "contact", "crack_open_fraction", "penetration_m", "normal_force_n")
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        return {k: getattr(self, k) for k in self.CHANNELS}
-
-
 def run_profile(cfg: RotorConfig, profile, output_rate_hz: float = DEFAULT_OUTPUT_RATE_HZ, *,
                 steps_per_sample: int | None = None, progress: bool = False, initial: str = "steady",
-                gyro_accel: bool = False) -> ProfileResult:
+                gyro_accel: bool = False) -> Result:
     """Simulate the speed profile (a SpeedProfile or a spec string) after a warm-up at its initial speed.
 
     Samples at t_k = k / output_rate_hz for t_k in [0, duration]. ``steps_per_sample`` defaults to
@@ -291,29 +266,11 @@ def run_profile(cfg: RotorConfig, profile, output_rate_hz: float = DEFAULT_OUTPU
     if progress and (n_warm + n_out) * sps > 2_000_000:
         from tqdm import tqdm
         bar = tqdm(total=n_warm + n_out, unit="sample", unit_scale=True, desc="simulate", mininterval=0.5)
-    done = 0
-    while done < n_warm:
-        k = min(block, n_warm - done)
-        integ.advance(k)
-        done += k
-        if bar:
-            bar.update(k)
-    outs = []
-    done = 0
-    while done < n_out:
-        k = min(block, n_out - done)
-        outs.append(integ.advance(k))
-        done += k
-        if bar:
-            bar.update(k)
+    advance_blocks(integ, n_warm, block, bar, keep=False)
+    out = advance_blocks(integ, n_out, block, bar)
     if bar:
         bar.close()
-    out = np.concatenate(outs)
     t = np.arange(n_out) / fs
     th, w, _ = profile_eval_py(integ.tab, t)
-    o = {c: out[:, i] for i, c in enumerate(OUT_CHANNELS)}
-    return ProfileResult(time_s=t, shaft_angle_deg=np.degrees(th), speed_hz=w / (2 * math.pi),
-                         lateral_y_m=o["lateral_y_m"], lateral_z_m=o["lateral_z_m"], torsional_rad=o["torsional_rad"],
-                         contact=o["contact"] > 0.5, crack_open_fraction=o["crack_open_fraction"],
-                         penetration_m=o["penetration_m"], normal_force_n=o["normal_force_n"], sample_rate_hz=fs,
-                         profile=prof, config=cfg)
+    return Result.from_samples(out, t, np.degrees(th), speed_hz=w / (2 * math.pi), sample_rate_hz=fs, config=cfg,
+                               start_time_s=(n_warm + 1) / fs, profile=prof)
