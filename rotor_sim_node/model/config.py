@@ -1,19 +1,19 @@
 """Typed, validated configuration of the rotor model (frozen dataclasses).
 
-One :class:`RotorConfig` holds everything a simulation needs. Every field is
-checked in ``__post_init__``; a bad value raises :class:`ConfigError` naming the
-field, the value and what is allowed. ``from_dict`` rejects unknown keys, so a
-typo in a YAML file is an error, never silently ignored.
-
-The ``paper`` preset holds the parameters of Patel & Darpe (2009) (``paper_light_damping``: the same
-rotor lightly damped, docs/model.md); :func:`preset` returns one for the case ``healthy``, ``crack``, ``rub`` or ``crack_rub``.
+One :class:`RotorConfig` holds everything a simulation needs. Every field is checked in ``__post_init__``;
+a bad value raises :class:`ConfigError` naming the field, the value and what is allowed. ``from_dict``
+rejects unknown keys, so a typo in a YAML file is an error, never silently ignored. :func:`preset` gives
+Patel & Darpe (2009) (``paper``; ``paper_light_damping``: lightly damped, docs/model.md) for a case.
 """
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any, Mapping
+
+from msgs_util.errors import fail
 
 __all__ = [
     "ConfigError", "Shaft", "Disc", "Bearings", "Damping", "Gravity", "Unbalance",
@@ -27,8 +27,7 @@ class ConfigError(ValueError):
     """An invalid configuration value: names the field, the value and the allowed range."""
 
 
-def _fail(name: str, value: Any, allowed: str) -> None:
-    raise ConfigError(f"{name} = {value!r} is invalid: allowed {allowed}")
+_fail = functools.partial(fail, error=ConfigError)     # the one check error (msgs_util.errors), as ConfigError
 
 
 def _num(name: str, value: Any) -> float:
