@@ -23,7 +23,7 @@ the envelopes of :mod:`._spline`:
 
 Where PyEMD would raise or take a branch this kernel does not have (fewer than four
 knots, knots out of order or not spanning the window, no maximum or no minimum),
-the kernel reports it and the caller runs PyEMD itself. ``tests/test_hht_emd.py``
+the kernel reports it and the caller runs PyEMD itself. ``tests/test_emd_kernel.py``
 compares whole decompositions with PyEMD's own (scipy ``CubicSpline``) on known
 signals and on the recordings' windows.
 
