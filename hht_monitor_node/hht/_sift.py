@@ -14,9 +14,10 @@ the envelopes of :mod:`._spline`:
   first / last extremum or the end sample, the same cases and corrections;
   knots at the same position are merged keeping the last.
 - sifting: ``h <- h - (upper + lower) / 2`` with not-a-knot cubic envelopes on
-  every sample (PyEMD's natural spline where an envelope has three knots); S-number stop (the numbers of extrema and zero crossings differ by
-  at most one for ``s_number`` consecutive sifts, the first sift never counts), at
-  most ``max_sifts`` sifts; an IMF with at most two extrema left ends the
+  every sample (PyEMD's natural spline where an envelope has three knots);
+  S-number stop (the numbers of extrema and zero crossings differ by at most one
+  for ``s_number`` consecutive sifts, the first sift never counts), at most
+  ``max_sifts`` sifts; an IMF with at most two extrema left ends the
   decomposition and is dropped; PyEMD's end test after each IMF (range of the
   residue < ``range_thr`` or its absolute sum, summed pairwise as numpy does,
   < ``total_power_thr``).
