@@ -297,6 +297,9 @@ def _cmd_bench(args) -> int:
               f"median {r['median_ms']:.2f} ms (p90 {r['p90_ms']:.2f}, min {r['min_ms']:.2f}) over "
               f"{r['repeats']} repeats; headroom {r['headroom']:.0f}x of the {r['window_s'] * 1e3:.0f} ms window "
               f"(target <= {r['target_ms']:g} ms); {r['pinning']}; {r['machine']}")
+        st = r.get("stages_median_ms") or {}
+        if st:
+            print("stages (median ms): " + ", ".join(f"{k} {v:.2f}" for k, v in st.items()))
     return 0
 
 
