@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 
 from ._crack_kernels import compliance_from_sums, compliance_sums, delta_flexibility, open_fraction
-from ._records import new_record, record_dtype
+from ._records import new_record, record_array, record_dtype
 
 __all__ = ["CRACK", "BLOCK", "CrackState", "crack_state", "no_crack", "copy_crack", "crack_force",
            "resultant_rows", "CELLS_PER_BLOCK", "RESUM_EVERY"]
@@ -32,7 +32,7 @@ BLOCK = record_dtype(n="f8", my="f8", mz="f8", m1="f8", m2="f8", j1="i8")
 CELLS_PER_BLOCK = 16
 RESUM_EVERY = 256
 
-#: The breathing crack's state. ``p``: the CRACK record; ``rows`` (3 x 6): the rows (N, My, Mz) of
+#: The breathing crack's state. ``p``: the CRACK record as a 1-element array (``p[0].open``); ``rows`` (3 x 6): the rows (N, My, Mz) of
 #: -B(x) G^-1 (resultant_rows); ``dh`` (6 x 6): dH = G^-1 - G0^-1; per cell (nc): ``coef_my``,
 #: ``coef_mz`` (the K_I sign test), ``area_weight``, ``margin_weight`` = 1 / (1 + |coef_my| + |coef_mz|),
 #: ``ccell`` (nc x 11, compliance entries, crack.C_INDEX order), ``mask`` (open cells, np.bool_);
@@ -53,8 +53,8 @@ def crack_state(tables, orientation_rad: float) -> CrackState:
     rows = np.zeros((3, 6))
     resultant_rows(t.h0, t.x, rows)
     return CrackState(
-        p=new_record(CRACK, cos_orient=math.cos(orientation_rad), sin_orient=math.sin(orientation_rad), x=t.x,
-                     margin=-1.0),
+        p=record_array(new_record(CRACK, cos_orient=math.cos(orientation_rad), sin_orient=math.sin(orientation_rad),
+                                  x=t.x, margin=-1.0)),
         rows=rows, dh=np.zeros((6, 6)), coef_my=np.array(t.coef_my, dtype=f), coef_mz=np.array(t.coef_mz, dtype=f),
         area_weight=np.array(t.area_weight, dtype=f),
         margin_weight=1.0 / (1.0 + np.abs(t.coef_my) + np.abs(t.coef_mz)),
@@ -65,7 +65,7 @@ def crack_state(tables, orientation_rad: float) -> CrackState:
 def no_crack() -> CrackState:
     """A placeholder of the kernels' types for a rotor without a crack (never read)."""
     z1 = np.zeros(1)
-    return CrackState(p=new_record(CRACK), rows=np.zeros((3, 6)), dh=np.zeros((6, 6)), coef_my=z1, coef_mz=z1,
+    return CrackState(p=record_array(new_record(CRACK)), rows=np.zeros((3, 6)), dh=np.zeros((6, 6)), coef_my=z1, coef_mz=z1,
                       area_weight=z1, margin_weight=z1, ccell=np.zeros((1, 11)), mask=np.zeros(1, dtype=np.bool_),
                       g0=np.eye(6), h0=np.eye(6), work=np.zeros((4, 6, 6)), sums=np.zeros(11),
                       blocks=np.zeros(1, dtype=BLOCK))
@@ -77,8 +77,8 @@ def copy_crack(dst: CrackState, src: CrackState) -> None:
     dst.mask[:] = src.mask
     dst.rows[:] = src.rows
     dst.dh[:] = src.dh
-    dst.p.open = src.p.open
-    dst.p.margin = -1.0
+    dst.p[0].open = src.p[0].open
+    dst.p[0].margin = -1.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -109,7 +109,7 @@ def crack_force(c0, s0, ql, fl, cr):
 
     ``cr``: the CrackState. Returns the open-area fraction.
     """
-    p = cr.p
+    p = cr.p[0]
     c = c0 * p.cos_orient - s0 * p.sin_orient
     s = s0 * p.cos_orient + c0 * p.sin_orient
     d0 = ql[2]
@@ -164,7 +164,7 @@ def _crack_retest(N, My, Mz, cr):
     mask changes at exactly the same steps as if every cell were tested every step, with about
     one re-test per flip instead of eight.
     """
-    p = cr.p
+    p = cr.p[0]
     mask = cr.mask
     nc = mask.shape[0]
     p.tests += 1

@@ -26,7 +26,7 @@ Dense = namedtuple("Dense", "dt coef q v a lrp lci lval Sinv M D Fg y1 y2 rhs so
 @njit(cache=True, inline="always", error_model="numpy")
 def correct_dense(m, lf):
     """y1 = a0 q + a2 v + a3 a, y2 = a1 q + a4 v + a5 a; q_{n+1} = S^-1 (F_g + M y1 + D y2 + Lambda^T fl)."""
-    co = m.coef
+    co = m.coef[0]
     a0, a1, a2, a3, a4, a5 = co.a0, co.a1, co.a2, co.a3, co.a4, co.a5
     q, v, a, y1, y2, rhs, sol, M, D, Sinv = m.q, m.v, m.a, m.y1, m.y2, m.rhs, m.sol, m.M, m.D, m.Sinv
     n = q.shape[0]

@@ -22,6 +22,12 @@ nothing (the compiler refuses an allocation there), and the counting would touch
 a record at each inlined call (an atomic increment and decrement each, several times the step's
 work in the reduced model).
 
+numba's cache (``cache=True``) of a compiled function follows only that function's own file: an
+entry point keeps its old code when only a module it inlines from is edited (``rub``,
+``_crack_force``, ``_lanes``, and this module for the entry points of the others). Clear
+``rotor_sim_node/model/__pycache__/*.nbi``, ``*.nbc`` (or run with a fresh ``NUMBA_CACHE_DIR``)
+after such an edit.
+
 Local forces (:func:`local_forces`) are the plug-in point for everything that is not the linear
 rotor: the unbalance, the rub (``rub.rub_force``) and the breathing crack (``_crack_force``). They
 act on a small set of *local coordinates* ``[disc v, disc w, crack element deformations 0..5, disc
@@ -41,7 +47,8 @@ from ._crack_force import crack_force
 from ._records import record_dtype
 from .rub import rub_force
 
-__all__ = ["UNBALANCE", "DIAG", "NEWMARK", "Forces", "Banded", "step", "constant_speed", "run_banded", "local_forces",
+__all__ = ["UNBALANCE", "DIAG", "NEWMARK", "Forces", "Banded", "Compiled", "step", "constant_speed", "run_banded",
+           "local_forces",
            "predict_local", "predict_full", "correct_banded", "add_local_forces", "newmark_update", "record_sample",
            "record_full"]
 
@@ -55,8 +62,31 @@ NEWMARK = record_dtype(a0="f8", a1="f8", a2="f8", a3="f8", a4="f8", a5="f8", gam
 
 #: The local forces' state: ``ub`` (UNBALANCE), ``rub`` (rub.RUB), ``crack_on`` and ``crack``
 #: (_crack_force.CrackState), the local coordinates ``ql``, velocities ``vl`` and forces ``fl``,
-#: ``diag`` (DIAG), ``rub_out`` (5, scratch of rub_force).
+#: ``diag`` (DIAG), ``rub_out`` (5, scratch of rub_force). The records as 1-element arrays
+#: (_records.record_array): ``lf.ub[0].omega``.
 Forces = namedtuple("Forces", "ub rub crack_on crack ql vl fl diag rub_out")
+
+
+class Compiled:
+    """An entry point called for one integrator: the first call goes through numba's dispatcher
+    (compiling, or loading the cache), later calls straight to the compiled function of those
+    argument types. The dispatcher resolves namedtuple arguments in Python at every call (about
+    9 us for an integrator's, 7 % of a 72-sample call of the reduced model); an integrator's
+    argument types never change (the same arrays, records and scalars each call)."""
+
+    def __init__(self, kernel):
+        self.kernel = kernel
+        self.entry = None
+
+    def __call__(self, *args):
+        if self.entry is None:
+            result = self.kernel(*args)
+            try:
+                self.entry = self.kernel.get_overload(tuple(self.kernel.typeof_pyval(a) for a in args))
+            except KeyError:            # types the dispatcher converted: keep dispatching
+                self.entry = self.kernel
+            return result
+        return self.entry(*args)
 
 
 # ----------------------------------------------------------------------------- local forces
@@ -102,14 +132,17 @@ def local_forces(c, s, lf):
     Writes lf.diag. Returns True when the rotor touches the stator.
     """
     fl = lf.fl
-    unbalance_force(c, s, lf.ub, fl)
+    ub = lf.ub[0]
+    rub = lf.rub[0]
+    diag = lf.diag[0]
+    unbalance_force(c, s, ub, fl)
     contact = False
-    if lf.rub.enabled:
-        contact = rub_into(lf.ql, lf.vl, lf.ub.omega, lf.rub, lf.rub_out, fl, lf.diag)
+    if rub.enabled:
+        contact = rub_into(lf.ql, lf.vl, ub.omega, rub, lf.rub_out, fl, diag)
     if lf.crack_on:
-        lf.diag.open_fraction = crack_force(c, s, lf.ql, fl, lf.crack)
-    if lf.ub.accel != 0.0:
-        tangential_unbalance(c, s, lf.ub, fl)
+        diag.open_fraction = crack_force(c, s, lf.ql, fl, lf.crack)
+    if ub.accel != 0.0:
+        tangential_unbalance(c, s, ub, fl)
     return contact
 
 
@@ -132,7 +165,7 @@ def step(predict, correct, m, c, s, lf):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def constant_speed(predict, correct, record, n_samples, steps_per_sample, t0, m, lf, out, limit):
-    """The constant-speed loop (w = lf.ub.omega): n_samples x steps_per_sample steps of m.dt from time t0.
+    """The constant-speed loop (w = lf.ub[0].omega): n_samples x steps_per_sample steps of m.dt from time t0.
 
     The shaft angle advances by an exact rotation per step from cos, sin of w t at each sample.
     ``record(m, k, contact, lf, out, limit)`` writes out[k, :] = [disc y, disc z, disc thx, contact,
@@ -140,7 +173,7 @@ def constant_speed(predict, correct, record, n_samples, steps_per_sample, t0, m,
     finite. Returns -1 when done, else the index of that sample.
     """
     dt = m.dt
-    w = lf.ub.omega
+    w = lf.ub[0].omega
     cdt = math.cos(w * dt)
     sdt = math.sin(w * dt)
     for k in range(n_samples):
@@ -159,7 +192,7 @@ def constant_speed(predict, correct, record, n_samples, steps_per_sample, t0, m,
 
 # ----------------------------------------------------------------------------- full-order Newmark
 #: The full-order Newmark-beta integrator with the banded effective matrix (newmark.FullIntegrator).
-#: ``dt``, ``coef`` (NEWMARK); state ``q``, ``v``, ``a``; Lambda in CSR ``lrp``, ``lci``, ``lval``; the
+#: ``dt``, ``coef`` (NEWMARK, a 1-element array); state ``q``, ``v``, ``a``; Lambda in CSR ``lrp``, ``lci``, ``lval``; the
 #: band LU of S in ``Lc``, ``Uc``, ``dinv`` (band_solve); M and D = C + w Gt by diagonals ``Md``, ``Dd``
 #: (Md[k, i] = M[i, i + k - BAND]); gravity ``Fg``; scratch ``y1``, ``y2`` (padded by BAND zeros at
 #: both ends) and ``rhs``.
@@ -229,14 +262,14 @@ def predict_full(m, lf):
 @njit(cache=True, inline="always", error_model="numpy")
 def record_full(m, k, contact, lf, out, limit):
     """The full-order sample record (record_sample) of a record with the fields of Banded."""
-    return record_sample(k, m.q, m.lrp, m.lci, contact, lf.diag, out, limit)
+    return record_sample(k, m.q, m.lrp, m.lci, contact, lf.diag[0], out, limit)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def correct_banded(m, lf):
     """S q_{n+1} = F_{n+1} + M (a0 q + a2 v + a3 a) + D (a1 q + a4 v + a5 a), S = a0 M + a1 D + K
     factored once (band LU); the products by diagonals, a set of unit-stride multiply-adds."""
-    co = m.coef
+    co = m.coef[0]
     a0, a1, a2, a3, a4, a5 = co.a0, co.a1, co.a2, co.a3, co.a4, co.a5
     q, v, a, y1, y2, rhs, Md, Dd = m.q, m.v, m.a, m.y1, m.y2, m.rhs, m.Md, m.Dd
     n = q.shape[0]

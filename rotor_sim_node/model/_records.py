@@ -1,9 +1,9 @@
 """Named records for the numba kernels' parameters and scalar state (instead of magic-index arrays).
 
 A record is one element of a numpy structured array with the ``np.record`` type, so both Python and
-the kernels read and write it by field name (``rub.clearance``, ``ub.omega``), and a kernel's write
-reaches the array the record views (numba passes a record by reference). Groups of arrays and
-records travel as namedtuples (``newmark.LocalForces.kernel_args``, the integrators' records in
+the kernels read and write it by field name (``rub.clearance``, ``ub.omega``); a kernel gets the
+1-element array (:func:`record_array`) and reads its element ``a[0]`` by reference, so its writes reach
+the record. Groups of arrays and records travel as namedtuples (``newmark.LocalForces.kernel_args``, the integrators' records in
 ``_kernels``, ``_dense_kernels``, ``_reduced_kernels``, ``_varspeed_kernels``): one argument per
 group, so a new field touches the record and the code that reads it, not every kernel signature.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["record_dtype", "new_record"]
+__all__ = ["record_dtype", "new_record", "record_array"]
 
 
 def record_dtype(**fields) -> np.dtype:
@@ -27,3 +27,12 @@ def new_record(dtype: np.dtype, **values) -> np.record:
             raise KeyError(f"{name!r} is not a field of the record: allowed {', '.join(dtype.names)}")
         rec[name] = value
     return rec
+
+
+def record_array(rec: np.record) -> np.ndarray:
+    """The 1-element array a record of :func:`new_record` views: what the kernels' tuples carry (numba
+    takes an array argument at a tenth of a record's cost) and read as ``a[0].field``."""
+    arr = rec.base
+    if not (isinstance(arr, np.ndarray) and arr.shape == (1,) and arr.dtype == rec.dtype):
+        raise TypeError("record_array needs a record of new_record (a view of a 1-element record array)")
+    return arr

@@ -67,7 +67,7 @@ def predict_reduced(m, lf):
                 ql[gc[g, 2]] = a2 + b2
             if n > 3:
                 ql[gc[g, 3]] = a3 + b3
-    rub = lf.rub
+    rub = lf.rub[0]
     if rub.enabled:
         # the predicted disc velocities vl = Re(V p) (two sums side by side), only when the disc may
         # touch: rub.rub_force reads them in contact only (e >= clearance); the test keeps a 1e-9
@@ -125,7 +125,7 @@ def record_reduced(m, k, contact, lf, out, limit):
         for mo in range(nm):
             acc += XrT[i, mo] * zr[mo] - XiT[i, mo] * zi[mo]
         out[k, col] = acc
-    diag = lf.diag
+    diag = lf.diag[0]
     out[k, 3] = 1.0 if contact else 0.0
     out[k, 4] = diag.penetration
     out[k, 5] = diag.normal_force

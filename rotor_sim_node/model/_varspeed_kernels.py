@@ -54,7 +54,7 @@ PROFILE = record_dtype(seg="i8", wref="f8", theta="f8", omega="f8", accel="f8")
 #: The variable-speed integrator (varspeed.VariableSpeedIntegrator). Fields as ``_kernels.Banded``
 #: (``Dd`` = C + w_ref Gt, rebuilt with the factors) plus ``Cd``, ``Gd`` (C, Gt by diagonals), the
 #: rigid rotation's inertia ``mr`` = M r, scratch ``y3``; the profile ``tab`` and its state ``ps``
-#: (PROFILE); for the re-factoring S0 = a0 M + a1 C + K, the dense ``G`` = Gt and the work array
+#: (PROFILE; ``coef`` and ``ps`` 1-element arrays); for the re-factoring S0 = a0 M + a1 C + K, the dense ``G`` = Gt and the work array
 #: ``LU``; ``gyro_accel`` (include w' Gt q).
 VarSpeed = namedtuple("VarSpeed", "dt coef q v a lrp lci lval Lc Uc dinv Md Cd Gd Dd Fg mr y1 y2 y3 rhs tab ps "
                                   "S0 G LU gyro_accel")
@@ -153,10 +153,10 @@ def refactor(S0, G, a1w, LU, Lc, Uc, dinv):
 def correct_varspeed(m, lf):
     """rhs = F_g - w' M r + Lambda^T f_loc + M (a0 q + a2 v + a3 a) + D_ref (a1 q + a4 v + a5 a)
     - Gt [(w - w_ref) v* + g w' q*],  S q_{n+1} = rhs (see varspeed_run)."""
-    co = m.coef
+    co = m.coef[0]
     a0, a1, a2, a3, a4, a5 = co.a0, co.a1, co.a2, co.a3, co.a4, co.a5
     q, v, a, y1, y2, y3, rhs, Md, Dd, Gd, Fg, mr = m.q, m.v, m.a, m.y1, m.y2, m.y3, m.rhs, m.Md, m.Dd, m.Gd, m.Fg, m.mr
-    ps = m.ps
+    ps = m.ps[0]
     dt = m.dt
     n = q.shape[0]
     nd = Md.shape[0]
@@ -202,10 +202,10 @@ def varspeed_run(n_samples, sps, n0, t_origin, m, lf, out, limit):
     else the sample index where the state left ``limit`` (per DOF, as ``_kernels.run``) or stopped being finite.
     """
     dt = m.dt
-    ps = m.ps
-    ub = lf.ub
+    ps = m.ps[0]
+    ub = lf.ub[0]
     Cd, Gd, Dd = m.Cd, m.Gd, m.Dd
-    a1 = m.coef.a1
+    a1 = m.coef[0].a1
     n = m.q.shape[0]
     nd = m.Md.shape[0]
     for k in range(n_samples):

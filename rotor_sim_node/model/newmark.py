@@ -21,7 +21,7 @@ import numpy as np
 from . import _kernels as kr
 from ._crack_force import copy_crack, crack_state, no_crack
 from ._dense_kernels import Dense, run_dense
-from ._records import new_record
+from ._records import new_record, record_array
 from ._reduced_kernels import Reduced, run_reduced
 from .assembly import TX, RotorSystem, V, W, assemble
 from .config import RotorConfig
@@ -90,8 +90,8 @@ class LocalForces:
         self.vl = np.zeros(self.n)
         self.fl = np.zeros(self.n)
         self.diag = new_record(kr.DIAG)
-        self.kernel_args = kr.Forces(self.unbalance, self.rub, self.crack_on, self.crack, self.ql, self.vl, self.fl,
-                                     self.diag, np.zeros(5))
+        self.kernel_args = kr.Forces(record_array(self.unbalance), record_array(self.rub), self.crack_on, self.crack,
+                                     self.ql, self.vl, self.fl, record_array(self.diag), np.zeros(5))
 
     def copy_crack_state(self, other: "LocalForces") -> None:
         """Carry the crack's open cells and stiffness over from another instance (run-time rebuilds)."""
@@ -249,6 +249,8 @@ class FullIntegrator(_Base):
         n = S.shape[0]
         bw = max(abs(i - j) for i, j in zip(*np.nonzero(S)))
         self.dense = self._force_dense or bw > kr.BAND or n <= kr.BAND   # modal damping: dense C
+        self._coef = record_array(self.coef)
+        self._run = kr.Compiled(run_dense if self.dense else kr.run_banded)
         if self.dense:
             self.Sinv = np.ascontiguousarray(np.linalg.inv(S))
             self.y1, self.y2, self.rhs, self.sol = (np.zeros(n) for _ in range(4))
@@ -275,14 +277,12 @@ class FullIntegrator(_Base):
         lf = self.lf
         t_start = self.t
         if self.dense:
-            run = run_dense
-            m = Dense(self.dt, self.coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Sinv, self.Mp,
+            m = Dense(self.dt, self._coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Sinv, self.Mp,
                       self.Dp, self.Fp, self.y1, self.y2, self.rhs, self.sol)
         else:
-            run = kr.run_banded
-            m = kr.Banded(self.dt, self.coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Lc, self.Uc,
+            m = kr.Banded(self.dt, self._coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Lc, self.Uc,
                           self.dinv, self.Md, self.Dd, self.Fp, self.y1, self.y2, self.rhs)
-        bad = run(n_samples, self.spd, self.t, m, lf.kernel_args, out, self.dof_limit)
+        bad = self._run(n_samples, self.spd, self.t, m, lf.kernel_args, out, self.dof_limit)
         self.t = t_start + n_samples * self.spd * self.dt
         self._check(bad, out, t_start, self._worst_dof() if bad >= 0 else None)
         return out
@@ -310,6 +310,7 @@ class ReducedIntegrator(_Base):
         super().__init__(cfg, initial)
         self.n_modes = ig.n_modes if n_modes is None else n_modes
         self.out_limit = np.array([self.limit, self.limit, ROTATION_LIMIT_RAD])   # disc y, z (m), twist (rad)
+        self._run = kr.Compiled(run_reduced)
         self._build()
         x = np.concatenate([self.q0 - self.q_static, self.v0])
         self._set_state(x)
@@ -387,7 +388,7 @@ class ReducedIntegrator(_Base):
         m = Reduced(self.dt, self.zr, self.zi, self.Ar, self.Ai, self.Br, self.Bi, self.PjT, self.XrT, self.XiT,
                     self.qs, self.Rres, *self.groups, self.fprev, self.gr, self.gi, mw[0], mw[1], mw[2:4].ravel(),
                     mw[2], mw[3])
-        bad = run_reduced(n_samples, self.spd, self.t, m, lf.kernel_args, out, self.out_limit)
+        bad = self._run(n_samples, self.spd, self.t, m, lf.kernel_args, out, self.out_limit)
         self.t = t_start + n_samples * self.spd * self.dt
         self._check(bad, out, t_start)
         return out

@@ -31,7 +31,7 @@ import numpy as np
 
 from . import _kernels as kr
 from . import _varspeed_kernels as vk
-from ._records import new_record
+from ._records import new_record, record_array
 from .assembly import TX, assemble
 from .config import ConfigError, RotorConfig
 from .divergence import displacement_limit, dof_limits, worst_dof
@@ -117,6 +117,7 @@ class VariableSpeedIntegrator:
         self.gyro_accel = bool(gyro_accel)
         self.tab = np.ascontiguousarray(table, dtype=np.float64)
         self.ps = new_record(vk.PROFILE, wref=np.nan)
+        self._ps = record_array(self.ps)
         n = s.n
         comp, node = s.free % 6, s.free // 6
         block = np.where(comp == TX, 1, np.where(comp == 0, 2, 0))
@@ -132,6 +133,8 @@ class VariableSpeedIntegrator:
         ig = cfg.integration
         g, b = ig.gamma, ig.beta
         self.coef = newmark_constants(g, b, dt)
+        self._coef = record_array(self.coef)
+        self._run = kr.Compiled(vk.varspeed_run)
         self.S0 = self.coef.a0 * self.Mp + self.coef.a1 * self.Cp + self.Kp
         S = self.S0 + self.coef.a1 * 100.0 * self.Gp
         if cfg.damping.form != "rayleigh":     # modal damping makes C dense: no banded factors
@@ -227,10 +230,10 @@ class VariableSpeedIntegrator:
         out = np.zeros((n_samples, len(OUT_CHANNELS)))
         lf = self.lf
         t_start = self.t
-        m = vk.VarSpeed(self.dt, self.coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Lc, self.Uc,
+        m = vk.VarSpeed(self.dt, self._coef, self.q, self.v, self.a, lf.lrp, self.lci, lf.lval, self.Lc, self.Uc,
                         self.dinv, self.Md, self.Cd, self.Gd, self.Dd, self.Fp, self.mr, self.y1, self.y2, self.y3,
-                        self.rhs, self.tab, self.ps, self.S0, self.Gp, self.LU, self.gyro_accel)
-        bad = vk.varspeed_run(n_samples, self.spd, self.n_steps, self.t_origin, m, lf.kernel_args, out, self.dof_limit)
+                        self.rhs, self.tab, self._ps, self.S0, self.Gp, self.LU, self.gyro_accel)
+        bad = self._run(n_samples, self.spd, self.n_steps, self.t_origin, m, lf.kernel_args, out, self.dof_limit)
         self.n_steps += n_samples * self.spd
         if bad >= 0:
             t_bad = t_start + (bad + 1) * self.spd * self.dt
