@@ -84,7 +84,8 @@ def test_monitor_executable_starts(prefix):
                      cwd="/", env={"PYTHONPATH": ""})
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.startswith("usage: hht_monitor_node"), r.stdout[:500]
-    listed = [ln.split(" (", 1)[0].strip() for ln in r.stdout.splitlines() if ln.startswith("  ") and not
+    params = r.stdout.split("parameters (default; constraints):", 1)[1]      # after the options
+    listed = [ln.split(" (", 1)[0].strip() for ln in params.splitlines() if ln.startswith("  ") and not
               ln.startswith("   ") and " (" in ln]
     assert listed == [s.name for s in param_specs()]
     assert {"rotor_id", "revolutions", "torsional_hz", "channel_mode", "stale_timeout_s"} <= set(listed)
