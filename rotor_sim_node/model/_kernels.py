@@ -15,7 +15,9 @@ S^-1: ``_dense_kernels``), ``Reduced`` (kept complex modes: ``_reduced_kernels``
 adds the speed profile). Each has one compiled entry point (``run_banded``, ``run_dense``,
 ``run_reduced``, ``varspeed_run``) that names its phases; numba inlines the loop, the step and the
 phases into it before typing (``inline="always"``; a function passed on to an inlined function
-is inlined too), so the step costs what the hand-written loop cost.
+is inlined too), so the step costs what the hand-written loop cost. (Choosing the phases by the
+record's type instead, with numba overloads inlined after typing, compiled 7 times slower and, next
+to functions inlined before typing, lost the write of the crack's dH: numba issues 7225, 7802.)
 
 The entry points are compiled without numba's reference counting (``_nrt=False``): they allocate
 nothing (the compiler refuses an allocation there), and the counting would touch every array of
@@ -48,9 +50,8 @@ from ._records import record_dtype
 from .rub import rub_force
 
 __all__ = ["UNBALANCE", "DIAG", "NEWMARK", "Forces", "Banded", "Compiled", "step", "constant_speed", "run_banded",
-           "local_forces",
-           "predict_local", "predict_full", "correct_banded", "add_local_forces", "newmark_update", "record_sample",
-           "record_full"]
+           "local_forces", "predict_local", "predict_full", "correct_banded", "add_local_forces", "newmark_update",
+           "record_sample", "record_full"]
 
 #: the unbalance and the drive: m e (kg m), m e w^2 (N), the speed w (rad/s), the angular
 #: acceleration w' (rad/s^2; 0 at constant speed), cos and sin of the unbalance phase
@@ -127,8 +128,8 @@ def local_forces(c, s, lf):
 
     Local coordinates lf.ql: [disc v, disc w], with a crack the six deformations delta = T^T q_e of
     the cracked element (model-formulas §1.5), and last disc thx; lf.vl: their velocities (the
-    first two are read). The unbalance (radial, then the tangential part while lf.ub.accel != 0),
-    the rub if lf.rub.enabled, the crack if lf.crack_on; physical nodal forces are Lambda^T fl.
+    first two are read). The unbalance (radial, then the tangential part while its accel != 0),
+    the rub if enabled, the crack if lf.crack_on; physical nodal forces are Lambda^T fl.
     Writes lf.diag. Returns True when the rotor touches the stator.
     """
     fl = lf.fl
