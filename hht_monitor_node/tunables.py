@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Mapping
 
-from msgs_util.errors import fail
+from msgs_util.errors import allowed_text, fail
 from msgs_util.param_spec import INF, INT_MAX, ParamSpec
 
-__all__ = ["tunable", "allowed_text", "check_fields", "field_specs", "tunable_fields"]
+__all__ = ["tunable", "check_fields", "field_specs", "tunable_fields"]
 
 
 def tunable(default, description: str, unit: str = "", *, lo=None, hi=None, lo_open: bool = False,
@@ -34,19 +33,6 @@ def tunable(default, description: str, unit: str = "", *, lo=None, hi=None, lo_o
 def tunable_fields(cls) -> list:
     """The fields of dataclass ``cls`` declared with :func:`tunable`, in order."""
     return [f for f in dataclasses.fields(cls) if "description" in f.metadata]
-
-
-def allowed_text(meta: Mapping, kind: type) -> str:
-    """What a tunable accepts, in words (the text of its errors, its descriptor and its documentation)."""
-    what = "an integer" if kind is int else "a finite number"
-    lo, hi = meta.get("lo"), meta.get("hi")
-    if lo is None and hi is None:
-        return what
-    if hi is None:
-        return f"{what} {'>' if meta['lo_open'] else '>='} {lo:g}"
-    if lo is None:
-        return f"{what} {'<' if meta['hi_open'] else '<='} {hi:g}"
-    return f"{what} in {'(' if meta['lo_open'] else '['}{lo:g}, {hi:g}{')' if meta['hi_open'] else ']'}"
 
 
 def check_fields(obj, prefix: str) -> None:

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
+from msgs_util.errors import allowed_text
 from msgs_util.param_spec import ParamSpec
 from rotor_sim_node.model.config import (
     ConfigError,
     RotorConfig,
-    allowed_text,
     field_specs,
     from_dict,
     parameter_table_markdown,

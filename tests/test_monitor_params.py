@@ -12,8 +12,9 @@ import pytest
 from hht_monitor_node.detector import DetectorConfig
 from hht_monitor_node.features import FeatureConfig
 from hht_monitor_node.params import SPECS, detector_config_from, parameter_table_markdown
-from hht_monitor_node.tunables import allowed_text, check_fields, field_specs, tunable, tunable_fields
+from hht_monitor_node.tunables import check_fields, field_specs, tunable, tunable_fields
 from hht_monitor_node.zones import ZoneLimits, limits_from_params
+from msgs_util.errors import allowed_text
 
 ROOT = Path(__file__).resolve().parents[1]
 DECLARED = ((DetectorConfig, "detector.", "DetectorConfig."), (FeatureConfig, "detector.features.", "FeatureConfig."),

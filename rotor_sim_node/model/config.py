@@ -13,12 +13,12 @@ import math
 from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any, Mapping
 
-from msgs_util.errors import fail
+from msgs_util.errors import allowed_text, fail
 
 __all__ = [
     "ConfigError", "Shaft", "Disc", "Bearings", "Damping", "Gravity", "Unbalance",
     "Crack", "Rub", "Integration", "RotorConfig", "CASES", "PRESETS", "preset", "field_specs",
-    "allowed_text", "parameter_table_markdown", "MAX_SPEED_HZ",
+    "parameter_table_markdown", "MAX_SPEED_HZ",
     "from_dict", "to_dict", "load_yaml", "dump_yaml",
 ]
 
@@ -80,23 +80,6 @@ def _f(default, description: str, unit: str = "", *, lo=None, hi=None, lo_open: 
     return field(default=default, metadata={"description": description, "unit": unit, "lo": lo, "hi": hi,
                                             "lo_open": lo_open, "hi_open": hi_open, "choices": choices,
                                             "runtime": runtime})
-
-
-def allowed_text(meta: Mapping, kind: type) -> str:
-    """What a field accepts, in words (the text of its errors and of its documentation)."""
-    if meta.get("choices"):
-        return "one of " + ", ".join(repr(c) for c in meta["choices"])
-    if kind is bool:
-        return "true or false"
-    lo, hi = meta.get("lo"), meta.get("hi")
-    what = "an integer" if kind is int else "a finite number"
-    if lo is None and hi is None:
-        return what
-    if hi is None:
-        return f"{what} {'>' if meta['lo_open'] else '>='} {lo:g}"
-    if lo is None:
-        return f"{what} {'<' if meta['hi_open'] else '<='} {hi:g}"
-    return f"{what} in {'(' if meta['lo_open'] else '['}{lo:g}, {hi:g}{')' if meta['hi_open'] else ']'}"
 
 
 def _validate_fields(obj, prefix: str) -> None:
