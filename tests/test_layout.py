@@ -173,16 +173,22 @@ def test_no_module_over_500_lines(pkg):
     assert not long, "\n".join(long)
 
 
-def test_the_checkers_report_each_violation_of_a_tree(tmp_path):
-    """The same checkers on a small tree with one violation of each rule (and allowed imports beside
-    them): each violation is reported with its file and line, and nothing else is."""
+def _tree(root):
+    """A writer of files below ``root`` (the packages' __init__.py written first)."""
     def write(rel, text):
-        f = tmp_path / rel
+        f = root / rel
         f.parent.mkdir(parents=True, exist_ok=True)
         f.write_text(text, encoding="utf-8")
 
     for pkg in PACKAGES:
         write(f"{pkg}/__init__.py", "")
+    return write
+
+
+def test_the_checkers_report_each_violation_of_a_tree(tmp_path):
+    """The same checkers on a small tree with one violation of each rule (and allowed imports beside
+    them): each violation is reported with its file and line, and nothing else is."""
+    write = _tree(tmp_path)
     write("msgs_util/wire.py", "import os\n\nfrom hht_monitor_node.pipeline import MonitorPipeline\n")      # upward
     write("rotor_sim_node/model/beam.py", "import numpy\nfrom msgs_util import topics\nimport rotor_hht.cli\n")
     write("hht_monitor_node/node.py", "import rclpy\nfrom msgs_util.chunk import vibration_chunk\n")      # allowed
@@ -202,13 +208,7 @@ def test_the_circle_and_private_name_checkers_report_each_violation(tmp_path):
     through a relative import of a submodule, a private name imported, and imports beside them that are
     allowed (a one-way chain, a private submodule, a module of a subpackage importing its package's
     sibling): each violation is reported with file and line, nothing else is."""
-    def write(rel, text):
-        f = tmp_path / rel
-        f.parent.mkdir(parents=True, exist_ok=True)
-        f.write_text(text, encoding="utf-8")
-
-    for pkg in PACKAGES:
-        write(f"{pkg}/__init__.py", "")
+    write = _tree(tmp_path)
     write("hht_monitor_node/pipeline.py", "import numpy\nfrom hht_monitor_node.arrays import cut\n")
     write("hht_monitor_node/arrays.py", "def run():\n    from .pipeline import Pipe\n")               # circle of 2
     write("hht_monitor_node/a.py", "from . import b\n")
