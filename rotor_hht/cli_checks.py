@@ -24,10 +24,11 @@ import argparse
 import contextlib
 import math
 import os
+import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["CliError", "positive_float_arg", "finite_float_arg", "nonneg_float_arg", "int_arg",
+__all__ = ["error_exit", "CliError", "positive_float_arg", "finite_float_arg", "nonneg_float_arg", "int_arg",
            "output_file", "output_dir", "input_file", "figure_file", "atomic_output", "read_config",
            "MAX_REPEATS", "FIGURE_SUFFIXES", "Parser", "deprecated_alias"]
 
@@ -39,6 +40,12 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif
 
 class CliError(ValueError):
     """A bad command-line input; the message names it, its value and what is allowed."""
+
+
+def error_exit(msg: str) -> int:
+    """Print ``rotor-hht: error: msg`` on stderr; the exit status of a bad input, 2."""
+    print(f"rotor-hht: error: {msg}", file=sys.stderr)
+    return 2
 
 
 def _number(text: str) -> float:

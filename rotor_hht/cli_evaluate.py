@@ -15,20 +15,15 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 from rotor_hht.cli_checks import CliError, deprecated_alias, int_arg, output_dir
+from rotor_hht.cli_checks import error_exit as _error
 from rotor_hht.cli_engine import add_engine_arguments, engine_kwargs
 
 __all__ = ["register"]
 
 _BATCH_HELP = "cases per engine task (default: the engine's, about eight tasks per worker)"
-
-
-def _error(msg: str) -> int:
-    print(f"rotor-hht: error: {msg}", file=sys.stderr)
-    return 2
 
 
 def _snrs(text: str) -> tuple:

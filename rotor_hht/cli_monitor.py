@@ -22,6 +22,7 @@ from types import SimpleNamespace
 
 from hht_monitor_node.analyze_mcap import analyze_mcap, format_report
 from rotor_hht.cli_checks import MAX_REPEATS, deprecated_alias, input_file, int_arg, output_dir, positive_float_arg, read_config
+from rotor_hht.cli_checks import error_exit as _error
 
 __all__ = ["register", "PAPER_FIGURES", "CASE_TITLES", "figure_title"]
 
@@ -114,11 +115,6 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=_cmd_bench)
 
-
-
-def _error(msg: str) -> int:
-    print(f"rotor-hht: error: {msg}", file=sys.stderr)
-    return 2
 
 
 def _simulate(cfg):

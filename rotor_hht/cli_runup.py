@@ -14,9 +14,9 @@ inside knowledge.
 from __future__ import annotations
 
 import json
-import sys
 
 from rotor_hht.cli_checks import deprecated_alias, input_file, int_arg, output_dir, positive_float_arg
+from rotor_hht.cli_checks import error_exit as _error
 
 __all__ = ["register"]
 
@@ -51,11 +51,6 @@ def register(subparsers) -> None:
     g.add_argument("--alarm-factor", type=float, default=1.0, help="ALARM at this x B/C (default 1)")
     g.add_argument("--trip-factor", type=float, default=1.0, help="TRIP at this x C/D (default 1)")
     p.set_defaults(func=_cmd_runup)
-
-
-def _error(msg: str) -> int:
-    print(f"rotor-hht: error: {msg}", file=sys.stderr)
-    return 2
 
 
 def _criticals(rec_path: str):
