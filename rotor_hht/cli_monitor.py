@@ -214,15 +214,13 @@ def _cmd_analyze_archive(args) -> int:
         files = archive_files(args.file)
         output_dir(args.out_dir, "--out-dir")
         revolutions, tn, _given, det = _monitor_settings(args)
-        if det is not None:
-            return _error("--config with detector settings is not taken for an archive yet: allowed --config "
-                          "with revolutions / torsional_hz only, or one file at a time")
         if args.workers is not None and args.workers < 0:
             return _error(f"--workers = {args.workers} is invalid: allowed an integer >= 0 for an archive")
         eng = engine_kwargs(SimpleNamespace(workers=None if args.scheduler else args.workers,
                                             scheduler=args.scheduler, batch_size=1))
         summary = analyze_archive(files, args.out_dir, revolutions=revolutions,
-                                  torsional_hz=None if args.estimate_tn else tn, topic=args.topic,
+                                  torsional_hz=None if args.estimate_tn else tn, detector_config=det,
+                                  topic=args.topic,
                                   progress=not args.json, log=None if args.json else print, **eng)
     except (ValueError, OSError) as exc:
         return _error(str(exc))
@@ -231,7 +229,8 @@ def _cmd_analyze_archive(args) -> int:
         return 0
     for e in summary["per_file"]:
         what = e["error"] or ", ".join(f"{d} {n}" for d, n in sorted(e["decisions"].items()))
-        print(f"{e['file']}: {e['windows']} window(s); {what}")
+        gone = f", {e['discarded']} discarded (reasons in the table)" if e.get("discarded") else ""
+        print(f"{e['file']}: {e['windows']} window(s){gone}; {what}")
     print(f"{summary['files']} file(s), {summary['windows']} window(s): "
           + ", ".join(f"{d} {n}" for d, n in sorted(summary["decisions"].items()))
           + (f"; {summary['files_failed']} file(s) not analysed" if summary["files_failed"] else ""))

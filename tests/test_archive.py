@@ -89,3 +89,21 @@ def test_what_is_an_archive(tmp_path):
         archive_files(str(tmp_path / "*.mcap"))
     r = _cli("analyze", str(tmp_path / "none-*.mcap"), "--out-dir", tmp_path / "o")
     assert r.returncode == 2 and "Traceback" not in r.stderr and "at least one recording" in r.stderr
+
+
+def test_the_monitor_settings_of_a_config_file_are_taken_and_keyed(archive, tmp_path):
+    """--config goes to every file, and what the monitor discards is a row with its reason, not a gap:
+    2-revolution windows (too short for the detector) give 24 discarded rows per bag, each a 720-sample
+    range; the same folder with other settings is refused (exit 2), not mixed."""
+    cfg = tmp_path / "monitor.yaml"
+    cfg.write_text("/**:\n  ros__parameters:\n    revolutions: 2\n    detector:\n      enter: 0.65\n")
+    out = tmp_path / "out"
+    r = _cli("analyze", f"{archive}/m1_healthy.mcap*", "--out-dir", out, "--workers", "0", "--config", cfg)
+    assert r.returncode == 0, r.stderr
+    rows = _table(out)
+    assert [x["first_index"] for x in rows] == [720 * k for k in range(24)]
+    assert all(x["decision"] is None and x["error"].startswith("discarded: ") for x in rows)
+    s = json.loads((out / "summary.json").read_text())
+    assert (s["files_failed"], s["windows"], s["discarded"]) == (0, 0, 24)
+    again = _cli("analyze", f"{archive}/m1_healthy.mcap*", "--out-dir", out, "--workers", "0")
+    assert again.returncode == 2 and "different" in again.stderr and "Traceback" not in again.stderr

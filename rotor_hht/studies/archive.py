@@ -22,13 +22,14 @@ stored yet (or changed since), and a folder made with other settings is refused.
 """
 from __future__ import annotations
 
+import functools
 import glob
 import json
 import os
 from pathlib import Path
 
 __all__ = ["SUFFIXES", "ORDERS", "archive_files", "is_archive", "file_key", "analyze_files", "analyze_archive",
-           "SCHEMA"]
+           "schema"]
 
 SUFFIXES = (".mcap", ".npz")
 ORDERS = ("0.5X", "1X", "2X", "3X")
@@ -68,7 +69,9 @@ def file_key(path: Path) -> dict:
     return {"file": str(path.resolve()), "bytes": int(st.st_size), "mtime_ns": int(st.st_mtime_ns)}
 
 
-def _schema():
+@functools.lru_cache(maxsize=1)
+def schema():
+    """The table's columns (pyarrow; built once, on first use)."""
     import pyarrow as pa
     fields = [("file", pa.string()), ("file_key", pa.string()), ("window", pa.int64()),
               ("first_index", pa.int64()), ("last_index", pa.int64()), ("decision", pa.string()),
@@ -81,9 +84,6 @@ def _schema():
     return pa.schema(fields)
 
 
-SCHEMA = None          # built on first use (pyarrow is imported lazily)
-
-
 def _row(name: str, key: str, w: dict) -> dict:
     scores = w.get("scores") or {}
     zones = w.get("zones") or {}
@@ -91,7 +91,7 @@ def _row(name: str, key: str, w: dict) -> dict:
            "first_index": int(w.get("first_index", -1)), "last_index": int(w.get("last_index", -1)),
            "decision": w.get("decision"), "window_decision": w.get("window_decision"), "level": w.get("level"),
            "score_crack": scores.get("crack"), "score_rub": scores.get("rub"),
-           "zone": zones.get("zone"), "s_pp_um": zones.get("s_pp_max_um"), "error": None}
+           "zone": zones.get("zone"), "s_pp_um": zones.get("s_pp_max_um"), "error": w.get("error")}
     orders = w.get("orders") or {}
     for c in _CHANNELS:
         for o in ORDERS:
@@ -107,15 +107,20 @@ def _analyze_one(item: dict) -> list[dict]:
         if path.suffix.lower() == ".mcap":
             from hht_monitor_node.analyze_mcap import analyze_mcap
             rep = analyze_mcap(path, None, figures=False, summary=False, hhs=False, revolutions=st["revolutions"],
-                               torsional_hz=st["torsional_hz"], workers=1, topic=st["topic"], results=False,
+                               torsional_hz=st["torsional_hz"], detector_config=item["detector"], workers=1,
+                               topic=st["topic"], results=False,
                                write_json=False, require_window=True)
-            windows = rep["windows"]
+            windows = rep["windows"] + [                 # a discarded window is a row with its reason
+                {"index": d["window"], "first_index": d["first_index"],
+                 "last_index": d["first_index"] + d["samples"] - 1, "error": f"discarded: {d['reason']}"}
+                for d in rep.get("discarded", [])]
+            windows.sort(key=lambda w: w.get("index", 0))
         else:
             from hht_monitor_node.pipeline import MonitorPipeline, run_arrays
             from hht_monitor_node.recordings import load_recording
             arrays, fs, _f_rot = load_recording(path)
             results, _ = run_arrays({k: arrays[k] for k in _MONITOR if k in arrays}, fs,
-                                    pipeline=MonitorPipeline(revolutions=st["revolutions"],
+                                    pipeline=MonitorPipeline(item["detector"], revolutions=st["revolutions"],
                                                              torsional_hz=st["torsional_hz"]))
             windows = [r.as_dict() for r in results]
             if not windows:
@@ -135,9 +140,13 @@ def analyze_files(items: list) -> list:
 def _summary(table_rows: list[dict], files: list[Path]) -> dict:
     per = {}
     for r in table_rows:
-        e = per.setdefault(r["file_key"], {"file": r["file"], "windows": 0, "decisions": {}, "error": None})
-        if r["error"]:
+        e = per.setdefault(r["file_key"], {"file": r["file"], "windows": 0, "discarded": 0, "decisions": {},
+                                           "error": None})
+        if r["window"] == -1:                      # the file could not be analysed
             e["error"] = r["error"]
+            continue
+        if r["error"]:                             # a window the monitor discarded (the reason in the row)
+            e["discarded"] += 1
             continue
         e["windows"] += 1
         d = r["decision"] or "none"
@@ -149,23 +158,24 @@ def _summary(table_rows: list[dict], files: list[Path]) -> dict:
         for d, n in e["decisions"].items():
             total[d] = total.get(d, 0) + n
     return {"files": len(files), "files_failed": sum(1 for e in per.values() if e["error"]),
-            "windows": sum(e["windows"] for e in per.values()), "decisions": total,
+            "windows": sum(e["windows"] for e in per.values()),
+            "discarded": sum(e["discarded"] for e in per.values()), "decisions": total,
             "per_file": sorted(per.values(), key=lambda e: e["file"])}
 
 
 def analyze_archive(files: list[Path], out_dir, *, revolutions: int = 4, torsional_hz: float | None = None,
+                    detector_config=None,
                     topic: str = "rotor/vibration", workers: int | None = None, scheduler: str | None = None,
                     batch_size: int | None = 1, progress: bool = True, log=print) -> dict:
     """Run the monitor over ``files`` on the engine into ``out_dir`` (resumable); the summary dict."""
     from rotor_hht.engine import run_batches
     from rotor_hht.studies.sweep_store import SweepStore, canonical_json
-    global SCHEMA
-    SCHEMA = SCHEMA or _schema()
+    table_schema = schema()
     settings = {"kind": "rotor_hht.archive/1", "revolutions": int(revolutions), "torsional_hz": torsional_hz,
-                "topic": topic}
+                "topic": topic, "detector": None if detector_config is None else repr(detector_config)}
     store = SweepStore(out_dir, {"archive": True}, settings)
     done = {}
-    old = store.load(SCHEMA)
+    old = store.load(table_schema)
     if old is not None:
         for r in old.to_pylist():
             done.setdefault(r["file_key"], []).append(r)
@@ -174,13 +184,13 @@ def analyze_archive(files: list[Path], out_dir, *, revolutions: int = 4, torsion
         key = canonical_json(file_key(f))
         keys.append(key)
         if key not in done:
-            items.append({"path": str(f), "key": key, "settings": settings})
+            items.append({"path": str(f), "key": key, "settings": settings, "detector": detector_config})
     if log:
         log(f"archive of {len(files)} file(s): {len(files) - len(items)} from the store, {len(items)} to analyse")
 
     def store_batch(_first, results):
         rows = [r for res in results for r in res]
-        store.write_part(rows, SCHEMA)
+        store.write_part(rows, table_schema)
         for r in rows:
             done.setdefault(r["file_key"], []).append(r)
 
@@ -194,7 +204,7 @@ def analyze_archive(files: list[Path], out_dir, *, revolutions: int = 4, torsion
                 seen.add(r["window"])
                 rows.append(r)
     import pyarrow as pa
-    table = pa.Table.from_pylist(rows, schema=SCHEMA)
+    table = pa.Table.from_pylist(rows, schema=table_schema)
     path = store.write_table(table)
     summary = _summary(rows, files)
     summary["table"] = str(path)
