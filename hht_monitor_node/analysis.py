@@ -6,6 +6,10 @@ A recording is a dict of 1-D arrays named like the simulator's channels
 :func:`analyze_arrays` does the work; :func:`hht_monitor_node.recordings.load_recording`
 turns a file into ``(arrays, fs, f_rot)``. :func:`window_summary` is the HHT summary of one
 window (also of the windows :func:`hht_monitor_node.analyze_mcap.analyze_mcap` analyses).
+
+``probes`` (:class:`msgs_util.probes.ProbeGeometry`): the two lateral channels are the probes'
+signals as recorded and are turned into the rotor frame (y up, z 90 deg in the direction of
+rotation) before anything else: decisions, zones (S_pp along each probe), HHT summary, figures.
 """
 from __future__ import annotations
 
@@ -43,7 +47,7 @@ def window_summary(x, fs: float, f_rot: float, result=None, **hht_options) -> di
 
 
 def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int, n_win: int,
-               torsional_hz, detector_config) -> dict:
+               torsional_hz, detector_config, probes=None) -> dict:
     """Detector decision per analysis window (start sample -> decision dict), via the monitor
     pipeline when the keyphasor angle is recorded (the same decisions as the ROS node), else
     window by window at the recorded speed. A window without a decision says why (``reason``).
@@ -56,7 +60,7 @@ def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int
     keys = ("index", "decision", "level", "window_decision", "mode", "note", "scores", "fired")
     if "shaft_angle_deg" in arrays:
         results, pipe = run_arrays(arrays, fs, revolutions=revolutions, torsional_hz=torsional_hz,
-                                   detector_config=detector_config)
+                                   detector_config=detector_config, probes=probes)
         for r in results:
             d = r.as_dict()
             out[r.first_index] = {k: d[k] for k in keys}
@@ -66,6 +70,8 @@ def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int
                                       "reason": e.detail.split("discarded: ", 1)[-1]}
         return out
     det = Detector(detector_config)
+    if probes is not None:                           # the pipeline does it in the branch above
+        arrays = probes.to_rotor_frame_dict(arrays, "lateral_y_m", "lateral_z_m")
     for w in range(n_win):
         sl = slice(w * win, (w + 1) * win)
         z = arrays["lateral_z_m"][sl] if "lateral_z_m" in arrays else None
@@ -102,7 +108,8 @@ def _time_warnings(arrays: dict, fs: float) -> list[str]:
 def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, channels=None,
                    revolutions: int = 4, figures: bool = True, figure_windows: int = 1,
                    source: str | None = None, hht_options: dict | None = None,
-                   torsional_hz: float | None = None, detector_config=None) -> dict:
+                   torsional_hz: float | None = None, detector_config=None, probes=None,
+                   probes_info: dict | None = None) -> dict:
     """Analyse a recording window by window (``revolutions`` revolutions each, not overlapping).
 
     Parameters
@@ -130,7 +137,8 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
         (the shaft-vibration zone of each window, :func:`hht_monitor_node.zones.assess`) and the
         figure paths. ``torsional_hz``: the torsional natural frequency from the user's modal
         analysis; None (default) estimates it from the data, as the monitor node does, whatever
-        the file type.
+        the file type. ``probes``: the probe geometry (None: the simulator's frame); ``probes_info``:
+        the report's ``probes`` (:func:`hht_monitor_node.recordings.resolve_probes`; default: given).
     """
     fs = check_rate(fs, "fs")
     f_rot = check_rate(f_rot, "f_rot")
@@ -147,6 +155,11 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
     if len(set(lengths.values())) > 1:
         raise ValueError("recording channels have unequal lengths ("
                          + ", ".join(f"{c} {k}" for c, k in lengths.items()) + "): allowed equal lengths")
+    from msgs_util.probes import ProbeGeometry, describe
+    if probes is not None and not isinstance(probes, ProbeGeometry):
+        raise ValueError(f"probes = {probes!r} is invalid: allowed a msgs_util.probes.ProbeGeometry or None")
+    geom = probes or ProbeGeometry()
+    data = geom.to_rotor_frame_dict(data, "lateral_y_m", "lateral_z_m")        # the rotor frame
     n = min(v.size for v in data.values())
     warnings = _time_warnings(arrays, fs)
     win = int(round(revolutions * fs / f_rot))
@@ -158,12 +171,13 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
     out = Path(out_dir) if out_dir is not None else None
     report = {"source": source, "sample_rate_hz": fs, "speed_hz": f_rot, "revolutions_per_window": revolutions,
               "window_samples": win, "n_windows": n_win, "unused_samples": n - n_win * win,
-              "hht_options": opts, "channels": {}, "figures": [], "warnings": warnings}
+              "hht_options": opts, "channels": {}, "figures": [], "warnings": warnings,
+              "probes": probes_info or describe(geom, "default" if probes is None else "given")}
     angle = arrays.get("shaft_angle_deg")
     decisions = {}
     if "lateral_y_m" in arrays:
         decisions = _decisions({k: check_signal(arrays[k], k) if k in CHANNELS else arrays[k] for k in arrays},
-                               fs, f_rot, revolutions, win, n_win, torsional_hz, detector_config)
+                               fs, f_rot, revolutions, win, n_win, torsional_hz, detector_config, probes=geom)
     else:
         decisions = {w * win: {"index": w, "decision": None, "reason": "no lateral_y_m channel: the detector needs "
                                "at least one lateral probe"} for w in range(n_win)}
@@ -174,8 +188,9 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
                            for w in range(n_win)]
     if "lateral_y_m" in data and "lateral_z_m" in data:
         from .zones import assess  # shaft-vibration zone of each window (S_pp per probe, limits)
+        kw = {} if geom.is_default else {"probes": geom.zone_probes()}          # S_pp along each probe
         report["zones"] = [assess(data["lateral_y_m"][w * win:(w + 1) * win],
-                                  data["lateral_z_m"][w * win:(w + 1) * win], f_rot) for w in range(n_win)]
+                                  data["lateral_z_m"][w * win:(w + 1) * win], f_rot, **kw) for w in range(n_win)]
     for c in names:
         label, unit = CHANNELS.get(c, (c, ""))
         windows = []
@@ -200,8 +215,9 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
     if figures and out is not None and "lateral_y_m" in arrays and "lateral_z_m" in arrays:
         from .figures import orbit_figure
         path = out / "orbit_w0.png"
-        y = check_signal(arrays["lateral_y_m"], "lateral_y_m")[:win]
-        z = check_signal(arrays["lateral_z_m"], "lateral_z_m")[:win]
+        y, z = geom.to_rotor_frame(check_signal(arrays["lateral_y_m"], "lateral_y_m"),
+                                   check_signal(arrays["lateral_z_m"], "lateral_z_m"))
+        y, z = y[:win], z[:win]
         orbit_figure(y, z, path, title=f"{source or 'recording'}: orbit, window 0")
         report["figures"].append(str(path))
     if out is not None:

@@ -8,6 +8,11 @@ of :func:`hht_monitor_node.analysis.window_summary`, draws the four-panel figure
 a results MCAP ``<name>.results.mcap`` holding what the node publishes
 (:mod:`hht_monitor_node.results_mcap`). A recording cut by a crash is read up to its last
 complete chunk; the report says so (``truncated``, ``stop_reason``).
+
+Probe geometry: the recording's (MCAP metadata record ``rotor_hht.probes``), overridden by
+``probe_angles`` / ``rotation``; a recording that says nothing is analysed in the simulator's frame
+and ``probes`` in the report (``source`` ``default``, ``note``) says so. The pipeline turns each
+window's probes into the rotor frame; the HHT summary and figures show the rotor frame too.
 """
 from __future__ import annotations
 
@@ -22,7 +27,7 @@ from .messages import json_safe
 from .offline import results_path, run_mcap
 from .orders import unwrap_angle_deg
 from .pipeline import WindowResult
-from .recordings import CHANNELS
+from .recordings import CHANNELS, resolve_probes
 from .results_mcap import write_results_mcap
 
 __all__ = ["analyze_mcap", "format_report"]
@@ -40,7 +45,8 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
                  summary: bool = True, hhs: bool = True, results: bool = True,
                  revolutions: int = 4, torsional_hz: float | None = None, detector_config=None,
                  hht_options: dict | None = None, topic: str = VIBRATION_TOPIC, max_windows: int | None = None,
-                 write_json: bool = True, workers: int = 2, require_window: bool = False) -> dict:
+                 write_json: bool = True, workers: int = 2, require_window: bool = False,
+                 probe_angles=None, rotation: str | None = None) -> dict:
     """Run the monitor pipeline over a recording; return the report (JSON-ready dict).
 
     Parameters
@@ -66,6 +72,9 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
     revolutions, torsional_hz, detector_config
         The pipeline's settings (default: the monitor node's: 4 revolutions, the torsional natural
         frequency estimated per window, the default detector).
+    probe_angles, rotation
+        Override the recording's probe geometry (:mod:`msgs_util.probes`: angles in deg from vertical up,
+        clockwise seen from the drive end; ``cw`` / ``ccw``); None: the recording's, or the default.
 
     The report holds: ``source``, ``truncated`` / ``stop_reason`` / ``complete`` of the file,
     ``stream`` (gaps, duplicates: :meth:`StreamChecker.report`), ``windows`` (per analysed
@@ -75,9 +84,10 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
     (samples of an unfinished last window), ``results_mcap`` and ``figures``.
     """
     t_start = time.perf_counter()
+    probes, probes_info = resolve_probes(path, probe_angles, rotation)
     run = run_mcap(path, topic=topic, keep_samples=summary or figures, revolutions=revolutions,
                    torsional_hz=torsional_hz, detector_config=detector_config, max_windows=max_windows,
-                   workers=workers)
+                   workers=workers, probes=probes)
     pipe = run.pipeline
     out = Path(out_dir) if out_dir is not None else None
     info = run.info
@@ -104,6 +114,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
         "recording_s": (stream["samples"] / stream["fs"]) if stream.get("fs") else 0.0,
         "pipeline": {"revolutions": pipe.revolutions, "torsional_hz": pipe.torsional_hz,
                      "channels": dict(pipe.channels)},
+        "probes": probes_info,
         "n_windows": len(run.results), "n_discarded": pipe.n_discarded,
         "pending_samples": pipe.pending_samples,
         "decisions": counts, "majority": majority,
@@ -124,6 +135,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
         for k, (r, arrays) in enumerate(zip(run.results, run.samples)):
             if arrays is None:
                 continue
+            arrays = probes.to_rotor_frame_dict(arrays, "lateral_y_m", "lateral_z_m")
             want_fig = figures and out is not None and k < n_fig
             chans = {}
             for c in CHANNELS:
@@ -179,6 +191,8 @@ def format_report(rep: dict) -> str:
     if not st["ok"]:
         lines.append(f"  stream: {st['gaps']} gap(s), {st['missing_samples']} samples missing, "
                      f"{st['duplicate_samples']} duplicated, {st['out_of_order_samples']} out of order")
+    if rep.get("probes"):
+        lines.append("  " + rep["probes"]["note"])
     for w in rep["windows"]:
         orders = ""
         ch = w.get("channels", {})

@@ -43,7 +43,7 @@ Messages (the stable API; keys are only ever added)
     ``last_index``, ``t0``, ``fs``, ``f_rot``, ``processing_ms``, ``features``,
     ``events`` (those since the previous window), ``hhs`` (the image's axes),
     ``orders`` (tracked 1/2X .. 3X amplitude and phase per channel), ``zones`` (shaft-vibration
-    zone, S_pp in um, limits), and ``counts`` when given. NaN / inf become ``null`` (strict JSON);
+    zone, S_pp in um, limits), ``probes`` (the probe geometry used), and ``counts`` when given. NaN / inf become ``null`` (strict JSON);
     when the input stopped, :func:`stale_fault_fields` (``fault`` ``stale``, no current decision).
 ``sensor_msgs/msg/Image`` on ``hht_monitor/hhs``
     :func:`hhs_image_fields`: ``rgb8``, one column per HHS time bin (left = window
@@ -102,7 +102,7 @@ LEVEL_BYTES = {v: k for k, v in LEVEL_NAMES.items()}
 #: key-values of the rotor-fault status of a window, in this order (then the evidence, then the counts)
 WINDOW_KEYS = ("decision", "window_decision", "mode", "note", "confidence", "score.crack", "score.rub", "fired", "window",
                "first_sample", "last_sample", "window_start_s", "window_end_s", "speed_hz", "sample_rate_hz",
-               "torsional_hz", "processing_ms", "latency_ms")
+               "torsional_hz", "processing_ms", "latency_ms", "probe_angles_deg", "rotation", "probe_geometry")
 
 
 
@@ -245,6 +245,7 @@ def fault_summary(result, *, counts: Mapping | None = None, hardware_id: str | N
         "hhs": _hhs_axes(result),
         "orders": getattr(result, "orders", {}),
         "zones": getattr(result, "zones", {}),
+        "probes": getattr(result, "probes", {}),
     }
     if latency_s is not None:
         d["latency_ms"] = round(latency_s * 1e3, 3)
@@ -305,6 +306,9 @@ def window_status(result, *, hardware_id: str = "", counts: Mapping | None = Non
              ("torsional_hz", result.features.get("torsional_hz", "n/a (no torsional channel)")),
              ("processing_ms", round(result.processing_s * 1e3, 3)),
              ("latency_ms", "n/a" if latency_s is None else round(latency_s * 1e3, 3))]
+    pr = getattr(result, "probes", None) or {}
+    pairs += [("probe_angles_deg", pr.get("probe_angles_deg", "n/a")), ("rotation", pr.get("rotation", "n/a")),
+              ("probe_geometry", "default (the simulator's frame)" if pr.get("default", True) else "given")]
     pairs += _evidence_pairs(result)
     pairs += list((counts or {}).items())
     msg = (f"{result.decision} (crack {result.scores.get('crack', 0.0):.2f}, rub {result.scores.get('rub', 0.0):.2f}, "

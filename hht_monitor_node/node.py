@@ -2,7 +2,8 @@
 
 Raw CDR chunks of ``rotor/vibration`` -> ``msgs_util.cdr.chunk_from_cdr`` ->
 :class:`~hht_monitor_node.pipeline.MonitorPipeline` (windows of ``revolutions``
-revolutions by shaft angle, HHT, features, detector) -> messages built by
+revolutions by shaft angle, the probes turned into the rotor frame with ``probe_angles_deg`` /
+``rotation`` (:mod:`msgs_util.probes`), HHT, features, detector) -> messages built by
 :mod:`hht_monitor_node.messages`. No analysis here.
 
 Topics:
@@ -54,9 +55,7 @@ import rclpy.executors  # noqa: F401  (run_node: ExternalShutdownException)
 import rclpy.qos
 import rclpy.signals  # noqa: F401
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import (
-    SetParametersResult,
-)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.impl import implementation_singleton  # noqa: F401  (run_node: RCLError)
@@ -74,6 +73,7 @@ from hht_monitor_node.pipeline import MonitorPipeline
 from hht_monitor_node.zones import limits_from_params, zone_status
 from msgs_util import topics
 from msgs_util.cdr import chunk_from_cdr
+from msgs_util.probes import METADATA_NAME as PROBES_METADATA
 from msgs_util.signals import run_node
 from msgs_util.topics import GROUND_TRUTH_TOPIC, MSG_TYPE, VIBRATION_TOPIC
 
@@ -128,7 +128,7 @@ class HhtMonitorNode(Node):
                                     torsional_hz=float(p["torsional_hz"]) or None,
                                     channels=P.CHANNEL_MODES[mode] or None,
                                     hhs_max_order=float(p["hhs_max_order"]), hhs_n_freq=int(p["hhs_n_freq"]),
-                                    hhs_time_bin=int(p["hhs_time_bin"]),
+                                    hhs_time_bin=int(p["hhs_time_bin"]), probes=P.probes_from(p),
                                     zone_limits=limits_from_params({n: v for n, v in p.items()
                                                                     if n.startswith("zones.")}))
         self.recorder = None
@@ -138,7 +138,8 @@ class HhtMonitorNode(Node):
         if self.record_path:
             from msgs_util.mcap_write import McapRecorder
 
-            self.recorder = McapRecorder(self.record_path)
+            self.recorder = McapRecorder(self.record_path)       # + the probe geometry at start (for analyze)
+            self.recorder.add_metadata(PROBES_METADATA, self.pipe.probes.to_metadata())
 
         qos = qos or CHUNK_QOS
         self.pub_diag = self.create_publisher(DiagnosticArray, M.DIAGNOSTICS_TOPIC, DEFAULT_QOS)
@@ -191,7 +192,7 @@ class HhtMonitorNode(Node):
         self.get_logger().info(
             f"monitoring {self.vib_topic} as {self.hardware_id}: windows of {self.pipe.revolutions} revolutions, torsional "
             f"natural frequency {'estimated from the data' if self.pipe.torsional_hz is None else f'{self.pipe.torsional_hz:g} Hz'}"
-            f", channels {mode}"
+            f", channels {mode}, {self.pipe.probes.text()}"
             + (f", recording to {self.record_path}" if self.recorder else ""))
 
     # ------------------------------------------------------------------ parameters
@@ -214,6 +215,11 @@ class HhtMonitorNode(Node):
                 M.hhs_rgb([[1.0]], colormap=str(changes["image_colormap"]))
             except ValueError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
+        if P.PROBES & changes.keys():
+            try:
+                P.probes_from({**{n: self.get_parameter(n).value for n in P.PROBES}, **changes})
+            except ValueError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
         det = {n: v for n, v in changes.items() if n in P.DETECTOR}
         if det:
             values = {n: self.get_parameter(n).value for n in P.DETECTOR}
@@ -232,6 +238,8 @@ class HhtMonitorNode(Node):
             self.pipe.detector.config = cfg        # thresholds; the hysteresis state is kept
             self.get_logger().info("detector: " + ", ".join(f"{k}={v}" for k, v in changes.items()
                                                              if k in P.DETECTOR))
+        if P.PROBES & changes.keys():              # the next window is turned with the new geometry
+            self.pipe.probes = P.probes_from({n: self.get_parameter(n).value for n in P.PROBES})
         if "rotor_id" in changes:
             self.hardware_id = str(changes["rotor_id"]) or topics.default_rotor_id(self.get_namespace())
         if "event_hold_s" in changes:

@@ -19,9 +19,10 @@ from hht_monitor_node.features import FeatureConfig
 from hht_monitor_node.tunables import field_specs
 from hht_monitor_node.zones import ZoneLimits
 from msgs_util.param_spec import ParamSpec
+from msgs_util.probes import DEFAULT_ANGLES_DEG, DEFAULT_ROTATION, ROTATIONS, ProbeGeometry
 
 __all__ = ["ParamSpec", "CHANNEL_MODES", "param_specs", "detector_config_from", "params_yaml", "SPECS", "DOUBLES",
-           "DOUBLE_ARRAYS", "DETECTOR", "parameter_table_markdown"]
+           "DOUBLE_ARRAYS", "DETECTOR", "PROBES", "probes_from", "parameter_table_markdown"]
 
 
 def _declared_specs() -> list[ParamSpec]:
@@ -51,6 +52,13 @@ def param_specs() -> list[ParamSpec]:
                   "(one or two lateral probes, torsion where measured); lateral = ignore the torsional channel "
                   "('torsional channel absent: lateral rules only'); one_probe_torsional = ignore lateral_z; "
                   "one_probe = lateral_y alone", None, True, choices=tuple(CHANNEL_MODES)),
+        ParamSpec("probe_angles_deg", list(DEFAULT_ANGLES_DEG), "Mounting angle of each lateral probe (lateral_y's, "
+                  "lateral_z's) [deg] from vertical up, positive clockwise as seen from the drive end; one or two "
+                  "finite angles in [-360, 360], two at least 10 deg from parallel ((A2 - A1) mod 180 in [10, 170]). "
+                  "The two probes are turned into the rotor frame (y up, z 90 deg in the direction of rotation) "
+                  "before the features; default [0, 90] = the simulator's frame (unchanged)", None, False),
+        ParamSpec("rotation", DEFAULT_ROTATION, "Sense of rotation of the shaft as seen from the drive end: cw "
+                  "(the simulator's) or ccw", None, False, choices=ROTATIONS),
         ParamSpec("stale_timeout_s", 2.0, "Diagnostics go STALE after this long without data [s]",
                   (0.01, 86400.0), False),
         ParamSpec("event_hold_s", 5.0, "The input-stream status stays WARN this long after an anomaly [s]",
@@ -79,6 +87,15 @@ SPECS = {s.name: s for s in param_specs()}
 DOUBLES = frozenset(n for n, s in SPECS.items() if isinstance(s.default, float))
 DOUBLE_ARRAYS = frozenset(n for n, s in SPECS.items() if isinstance(s.default, list))
 DETECTOR = tuple(n for n in SPECS if n.startswith("detector."))
+#: the probe-geometry parameters (msgs_util.probes)
+PROBES = frozenset(("probe_angles_deg", "rotation"))
+
+
+def probes_from(values: dict) -> ProbeGeometry:
+    """The :class:`~msgs_util.probes.ProbeGeometry` of the ``probe_angles_deg`` and ``rotation`` values
+    (missing ones: defaults); ValueError naming the parameter."""
+    return ProbeGeometry(tuple(values.get("probe_angles_deg", DEFAULT_ANGLES_DEG)),
+                         values.get("rotation", DEFAULT_ROTATION))
 
 
 def detector_config_from(values: dict) -> DetectorConfig:

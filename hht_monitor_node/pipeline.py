@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from msgs_util.chunk import Chunk, unpack_chunk
+from msgs_util.probes import ProbeGeometry
 from msgs_util.stream_check import StreamChecker
 
 from .arrays import arrays_to_chunks
@@ -119,6 +120,7 @@ class WindowResult:
     zones: dict = field(default_factory=dict)    # shaft-vibration zone of the window (zones.assess)
     mode: str = "full"            # channels that decided (detector.MODES)
     note: str = ""                # e.g. "torsional channel absent: lateral rules only"
+    probes: dict = field(default_factory=lambda: ProbeGeometry().as_dict())   # the probe geometry used
 
     @property
     def n(self) -> int:
@@ -132,7 +134,7 @@ class WindowResult:
              "fired": [f"{f}:{e['feature']}" for f in self.evidence for e in self.evidence[f] if e["fired"]],
              "evidence": self.evidence, "features": self.features, "processing_s": self.processing_s,
              "hhs_shape": list(self.hhs.shape), "events": [e.as_dict() for e in self.events],
-             "orders": self.orders, "zones": self.zones}
+             "orders": self.orders, "zones": self.zones, "probes": self.probes}
         if with_hhs:
             d["hhs"] = self.hhs.tolist()
             d["hhs_freq_edges_hz"] = self.hhs_freq_edges_hz.tolist()
@@ -183,6 +185,10 @@ class MonitorPipeline:
         Called in place of :func:`~hht_monitor_node.features.compute_features` (same arguments,
         same ``(features, hhts)`` return; only ``hhts["lateral_y"]`` is used); default
         ``compute_features``. The offline analysis uses it to compute windows in worker processes.
+    probes : msgs_util.probes.ProbeGeometry, optional
+        The lateral probes' angles and the rotation; each window's two probes are turned into the
+        rotor frame (y up, z 90 deg in the direction of rotation) before the features (default: the
+        simulator's frame, unchanged); the zones take S_pp in each probe's own direction.
 
     Bad arguments raise ``ValueError``; bad data never raises (see the module notes).
     """
@@ -190,7 +196,10 @@ class MonitorPipeline:
     def __init__(self, detector_config: DetectorConfig | None = None, revolutions: int = 4,
                  torsional_hz: float | None = None, *, channels: dict | None = None, hhs_max_order: float = 20.0,
                  hhs_n_freq: int = 100, hhs_time_bin: int = 8, hht_options: dict | None = None,
-                 max_events: int = 10000, features_fn=None, zone_limits=None):
+                 max_events: int = 10000, features_fn=None, zone_limits=None, probes: ProbeGeometry | None = None):
+        if probes is not None and not isinstance(probes, ProbeGeometry):
+            raise ValueError(f"probes = {probes!r} is invalid: allowed a msgs_util.probes.ProbeGeometry or None")
+        self.probes = probes or ProbeGeometry()
         if features_fn is not None and not callable(features_fn):
             raise ValueError(f"features_fn = {features_fn!r} is invalid: allowed a callable or None")
         if detector_config is not None and not isinstance(detector_config, DetectorConfig):
@@ -430,7 +439,9 @@ class MonitorPipeline:
                                                           f"from the keyphasor is not usable", window=w.k)
             return
         col = {r: sig[:, i] for i, r in enumerate(w.roles)}
+        probes = self.probes
         try:
+            col = probes.to_rotor_frame_dict(col, "lateral_y", "lateral_z")        # the rotor frame
             feats, hhts = self.features_fn(col["lateral_y"], col.get("lateral_z"), col.get("torsional"), fs, f_rot,
                                            torsional_hz=self.torsional_hz, config=self.config.features,
                                            shaft_angle_deg=angle, hht_options=self.hht_options)
@@ -447,8 +458,8 @@ class MonitorPipeline:
             self._event("error", w.first, w.n, f"window {w.k}: {exc}", window=w.k)
             self._event("window_discarded", w.first, w.n, f"window {w.k} discarded: error", window=w.k)
             return
-        var_y = float(np.var(sig[:, 0]))            # the HHT ran on the normalised channel
-        orders, zones = self._orders_and_zones(angle, col, f_rot)
+        var_y = float(np.var(col["lateral_y"]))     # the HHT ran on the normalised channel
+        orders, zones = self._orders_and_zones(angle, col, f_rot, probes)
         events, self._pending_events = self._pending_events, []
         self.n_results += 1
         out.append(WindowResult(index=w.k, first_index=w.first, last_index=w.last_index, t0=w.t0, fs=fs, f_rot=f_rot,
@@ -456,13 +467,12 @@ class MonitorPipeline:
                                 scores=d.scores, evidence=d.evidence, features=feats, hhs=hs.energy * var_y,
                                 hhs_freq_edges_hz=hs.freq_edges_hz, hhs_time_s=hs.time_s,
                                 processing_s=time.perf_counter() - t_start, events=events, orders=orders,
-                                zones=zones, mode=d.mode, note=d.note))
+                                zones=zones, mode=d.mode, note=d.note, probes=probes.as_dict()))
 
-    def _orders_and_zones(self, angle: np.ndarray, col: dict, f_rot: float) -> tuple[dict, dict]:
-        """Tracked orders of the window (orders.window_orders: 1/2X .. 3X on the keyphasor angle,
-        the features' projection)
-        of the channels it has, and its shaft-vibration zone (zones.assess on lateral y, z: needs both
-        probes); {} where they cannot be formed."""
+    def _orders_and_zones(self, angle: np.ndarray, col: dict, f_rot: float, probes) -> tuple[dict, dict]:
+        """Tracked orders of the window (orders.window_orders: 1/2X .. 3X on the keyphasor angle, the features'
+        projection) of the channels it has, and its shaft-vibration zone (zones.assess on lateral y, z: needs both
+        probes; S_pp along each probe); {} where they cannot be formed."""
         from .orders import window_orders
         from .zones import assess
         try:
@@ -470,7 +480,9 @@ class MonitorPipeline:
         except ValueError:
             orders = {}
         try:
-            zones = assess(col["lateral_y"], col["lateral_z"], f_rot, self.zone_limits) if "lateral_z" in col else {}
+            kw = {} if probes.is_default else {"probes": probes.zone_probes()}
+            zones = assess(col["lateral_y"], col["lateral_z"], f_rot, self.zone_limits, **kw) \
+                if "lateral_z" in col else {}
         except ValueError:
             zones = {}
         return orders, zones

@@ -8,6 +8,12 @@ Loaders are looked up by file suffix in :data:`LOADERS`: ``.npz`` (:func:`load_n
 ``/rotor/vibration`` chunks on their sample grid); more with :func:`register_loader`.
 :data:`ANALYSIS_NAMES` names the array of each pipeline role, :data:`CHANNELS` the analysed
 channels' names in figures and units.
+
+Probe geometry (:mod:`msgs_util.probes`): :func:`recording_probes` reads what a recording says
+(the MCAP metadata record ``rotor_hht.probes``, the ``.npz`` arrays ``probe_angles_deg`` /
+``probe_rotation``), :func:`resolve_probes` the geometry an analysis uses (the recording's, or
+the simulator's default when it says nothing, with overrides) and where it came from. The
+loaders return the probes' signals as recorded; the pipeline turns them into the rotor frame.
 """
 from __future__ import annotations
 
@@ -17,11 +23,14 @@ from typing import Callable
 
 import numpy as np
 
+from msgs_util.probes import DEFAULT_ANGLES_DEG, DEFAULT_ROTATION, NPZ_ANGLES, NPZ_ROTATION, ProbeGeometry, describe
+
 from .hht._checks import check_rate
 from .orders import unwrap_angle_deg
 from .pipeline import DEFAULT_CHANNELS
 
-__all__ = ["CHANNELS", "ANALYSIS_NAMES", "LOADERS", "register_loader", "load_recording", "load_npz", "load_mcap"]
+__all__ = ["CHANNELS", "ANALYSIS_NAMES", "LOADERS", "register_loader", "load_recording", "load_npz", "load_mcap",
+           "recording_probes", "resolve_probes"]
 
 #: pipeline role -> the array's name in a recording (the simulator's channel names)
 ANALYSIS_NAMES = {"angle": "shaft_angle_deg", "lateral_y": "lateral_y_m", "lateral_z": "lateral_z_m",
@@ -82,6 +91,8 @@ def load_npz(path) -> tuple[dict, float, float]:
                          "written by numpy.savez") from None
     except zipfile.BadZipFile as exc:
         raise ValueError(f"file = {str(path)!r} is a damaged .npz archive ({exc})") from None
+    arrays.pop(NPZ_ANGLES, None)                 # the probe geometry: recording_probes
+    arrays.pop(NPZ_ROTATION, None)
     scalars = {}
     for k in ("sample_rate_hz", "speed_hz"):
         if k in arrays and np.ndim(arrays[k]) == 0:
@@ -136,3 +147,85 @@ def load_mcap(path) -> tuple[dict, float, float]:
 
 
 LOADERS[".mcap"] = load_mcap
+
+
+# --------------------------------------------------------------------------- probe geometry
+
+def _mcap_probes_metadata(path) -> dict | None:
+    """The ``rotor_hht.probes`` metadata record of an MCAP: looked for before the first chunk or message
+    (where the importer and the monitor node write it; also in a cut file), else in the summary."""
+    from mcap.records import Chunk, Message, Metadata
+    from mcap.stream_reader import StreamReader
+
+    from msgs_util.mcap_write import MCAP_MAGIC
+    from msgs_util.probes import METADATA_NAME
+    p = Path(path)
+    if p.is_dir():                               # a rosbag2 directory of one file
+        found = sorted(p.glob("*.mcap"))
+        if len(found) != 1:
+            return None
+        p = found[0]
+    try:
+        fh = open(p, "rb")
+    except OSError:
+        return None                              # the loader says what is wrong with the file
+    try:
+        if fh.read(8) != MCAP_MAGIC:
+            return None
+        fh.seek(0)
+        try:
+            for rec in StreamReader(fh, skip_magic=False, emit_chunks=True).records:
+                if isinstance(rec, Metadata) and rec.name == METADATA_NAME:
+                    return dict(rec.metadata)
+                if isinstance(rec, (Chunk, Message)):
+                    break
+        except Exception:  # noqa: BLE001 - a cut or corrupt head: nothing recorded there
+            return None
+        try:
+            from mcap.reader import make_reader
+            fh.seek(0)
+            for m in make_reader(fh).iter_metadata():
+                if m.name == METADATA_NAME:
+                    return dict(m.metadata)
+        except Exception:  # noqa: BLE001 - no summary (a cut file): not recorded
+            return None
+    finally:
+        fh.close()
+    return None
+
+
+def recording_probes(path) -> ProbeGeometry | None:
+    """The probe geometry a recording carries (``.mcap``: metadata record ``rotor_hht.probes``; ``.npz``:
+    arrays ``probe_angles_deg``, ``probe_rotation``), None if it says nothing. ValueError if it is invalid."""
+    p = Path(path)
+    if p.suffix.lower() == ".npz":
+        with np.load(p, allow_pickle=False) as data:
+            if NPZ_ANGLES not in data.files and NPZ_ROTATION not in data.files:
+                return None
+            angles = tuple(np.atleast_1d(data[NPZ_ANGLES]).tolist()) if NPZ_ANGLES in data.files else None
+            rot = str(data[NPZ_ROTATION]) if NPZ_ROTATION in data.files else DEFAULT_ROTATION
+        try:
+            return ProbeGeometry(angles if angles is not None else DEFAULT_ANGLES_DEG, rot)
+        except ValueError as exc:
+            raise ValueError(f"{p}: {exc}") from None
+    meta = _mcap_probes_metadata(p)
+    if meta is None:
+        return None
+    try:
+        return ProbeGeometry.from_metadata(meta)
+    except ValueError as exc:
+        raise ValueError(f"{p}: {exc}") from None
+
+
+def resolve_probes(path=None, angles=None, rotation=None, source: str = "option") -> tuple[ProbeGeometry, dict]:
+    """The geometry an analysis of ``path`` uses and its report (:func:`msgs_util.probes.describe`):
+    ``angles`` / ``rotation`` override the recording's (each on its own); without them the recording's,
+    or, when it says nothing, the simulator's default (0, 90 deg, cw), which the report says."""
+    recorded = recording_probes(path) if path is not None else None
+    base = recorded or ProbeGeometry()
+    if angles is None and rotation is None:
+        return base, describe(base, "recording" if recorded is not None else "default", recorded)
+    a = tuple(angles) if angles is not None else (
+        base.angles_deg if recorded is not None else DEFAULT_ANGLES_DEG)
+    g = ProbeGeometry(a, rotation if rotation is not None else base.rotation)
+    return g, describe(g, source, recorded)

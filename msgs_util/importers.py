@@ -31,6 +31,12 @@ first and after the last pulse are dropped. At least three pulses are needed.
 Every problem is one :class:`ImportError_` (a ``ValueError``) naming the field, the value
 and what is allowed: a missing column, an unknown unit, a rate that does not fit,
 non-numeric or non-finite data, a keyphasor without pulses.
+
+Probe geometry (:mod:`msgs_util.probes`): ``probes`` = ``ProbeGeometry((a1, a2), "cw"|"ccw")``, the
+probes' mounting angles (deg from vertical up, clockwise seen from the drive end; one angle for
+one probe) and the rotation seen from the drive end, is written into the MCAP as the metadata
+record ``rotor_hht.probes`` (before the first message), which ``rotor-hht analyze`` reads; None
+(default) writes nothing, and the analysis then assumes the simulator's frame and says so.
 """
 from __future__ import annotations
 
@@ -45,6 +51,7 @@ import numpy as np
 from .cdr import chunk_to_cdr
 from .chunk import Chunk
 from .errors import fail
+from .probes import METADATA_NAME, ProbeGeometry
 from .topics import MSG_TYPE, VIBRATION_TOPIC, resolve
 
 __all__ = ["LATERAL_UNITS", "TORSIONAL_UNITS", "ANGLE_UNITS", "ImportSpec", "Recording", "ImportError_", "read_csv",
@@ -83,6 +90,7 @@ class ImportSpec:
     sample_rate_hz: float | None = None
     lateral_scale: float = 1.0               # WAV only: full scale in lateral_unit
     torsional_scale: float = 1.0             # WAV only: full scale in torsional_unit
+    probes: ProbeGeometry | None = None      # the probes' angles and the rotation (None: not given)
 
     def __post_init__(self):
         if not isinstance(self.lateral_y, str) or not self.lateral_y:
@@ -107,6 +115,13 @@ class ImportSpec:
                             self.time) if c is not None]
         if len(set(used)) != len(used):
             _fail("columns", used, "a different column for each role")
+        if self.probes is not None:
+            if not isinstance(self.probes, ProbeGeometry):
+                _fail("probes", self.probes, "a msgs_util.probes.ProbeGeometry or None")
+            n = 1 if self.lateral_z is None else 2
+            if self.probes.n_probes != n:
+                _fail("probe_angles_deg", list(self.probes.angles_deg), f"{n} angle(s), one per lateral probe "
+                      f"({'lateral_y only' if n == 1 else 'lateral_y and lateral_z'})")
 
     def roles(self) -> dict:
         """role -> column of the roles given."""
@@ -126,6 +141,7 @@ class Recording:
     source: str = ""
     dropped: int = 0                          # samples outside the first..last keyphasor pulse
     notes: list = field(default_factory=list)
+    probes: ProbeGeometry | None = None       # the probe geometry given on import (None: not given)
 
     @property
     def n(self) -> int:
@@ -202,7 +218,8 @@ def _assemble(data: dict, spec: ImportSpec, fs: float, source: str, t0: float, n
     out = {"shaft_angle": angle}
     for k, v in cols.items():
         out[k] = np.ascontiguousarray(v[first:last + 1])
-    rec = Recording(fs=fs, channels=out, t0=t0 + first / fs, source=source, dropped=dropped, notes=notes)
+    rec = Recording(fs=fs, channels=out, t0=t0 + first / fs, source=source, dropped=dropped, notes=notes,
+                    probes=spec.probes)
     if rec.n < 2:
         _fail(source, f"{rec.n} sample(s)", "a recording of at least one revolution")
     f_rot = rec.speed_hz
@@ -322,7 +339,8 @@ def read_recording(path, spec: ImportSpec) -> Recording:
 def write_mcap(rec: Recording, path, *, chunk_samples: int = 90, base_ns: int = 0, compression: str = "zstd") -> dict:
     """Write ``rec`` as ``/rotor/vibration`` chunks (the wire format of :mod:`msgs_util.chunk`, the
     simulator node's QoS metadata) to ``path``; ``log_time`` = ``base_ns`` + the time at which each
-    chunk is complete. Returns a summary."""
+    chunk is complete; ``rec.probes`` (if given) as the metadata record ``rotor_hht.probes`` before
+    the first message. Returns a summary."""
     from .mcap_write import McapRecorder, qos_profile_yaml
     topic = resolve(VIBRATION_TOPIC)               # as the simulator in the root namespace records it
     if isinstance(chunk_samples, bool) or not isinstance(chunk_samples, int) or chunk_samples < 1:
@@ -334,6 +352,8 @@ def write_mcap(rec: Recording, path, *, chunk_samples: int = 90, base_ns: int = 
     p.parent.mkdir(parents=True, exist_ok=True)
     n_msgs = 0
     with McapRecorder(p, compression=compression, flush_every_s=None) as out:
+        if rec.probes is not None:
+            out.add_metadata(METADATA_NAME, rec.probes.to_metadata())
         out.register_topic(topic, MSG_TYPE, qos_profiles=qos_profile_yaml(depth=1000))
         for s in range(0, rec.n, chunk_samples):
             e = min(rec.n, s + chunk_samples)
@@ -341,4 +361,5 @@ def write_mcap(rec: Recording, path, *, chunk_samples: int = 90, base_ns: int = 
             out.add_raw(topic, MSG_TYPE, chunk_to_cdr(ch), int(base_ns + round((rec.t0 + e / rec.fs) * 1e9)))
             n_msgs += 1
     return {"path": str(p), "messages": n_msgs, "samples": rec.n, "fs": rec.fs, "channels": list(names),
-            "speed_hz": rec.speed_hz, "duration_s": rec.n / rec.fs, "dropped_samples": rec.dropped}
+            "speed_hz": rec.speed_hz, "duration_s": rec.n / rec.fs, "dropped_samples": rec.dropped,
+            "probes": None if rec.probes is None else rec.probes.as_dict()}

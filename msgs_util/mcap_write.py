@@ -183,6 +183,14 @@ class McapRecorder:
                 self._sync()
             return cid
 
+    def add_metadata(self, name: str, data: dict) -> None:
+        """An MCAP metadata record ``name`` (a map of strings), e.g. ``rotor_hht.probes``; written where the
+        file stands (before the first message when called right after opening: readers of a cut file find it)."""
+        with self._lock:
+            self._check_open()
+            self._w.add_metadata(str(name), {str(k): str(v) for k, v in data.items()})
+            self._sync()
+
     # -- writing
     def add_raw(self, topic: str, type_name: str, cdr_bytes: bytes, log_time_ns: int,
                 publish_time_ns: int | None = None, sequence: int | None = None) -> None:

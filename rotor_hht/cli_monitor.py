@@ -11,7 +11,10 @@ simulator's ``--out`` names a file. ``analyze --config`` reads the monitor's par
 (:mod:`rotor_hht.monitor_config`). The torsional natural frequency is estimated from the
 data for every file type, as the monitor node does, unless ``--torsional-hz`` (or the
 ``--config`` file's ``torsional_hz``) gives one. The detector evaluation (``rotor-hht
-evaluate``) lives in :mod:`rotor_hht.cli_evaluate`.
+evaluate``) lives in :mod:`rotor_hht.cli_evaluate`. ``analyze --probe-angles A1,A2 --rotation
+cw|ccw`` override the recording's probe geometry (:mod:`msgs_util.probes`; the ``--config`` file's
+``probe_angles_deg`` / ``rotation`` likewise); a recording that carries none is analysed in the
+simulator's frame, and the report says so.
 """
 from __future__ import annotations
 
@@ -83,6 +86,8 @@ def register(subparsers) -> None:
     p.add_argument("--torsional-hz", type=positive_float_arg(unit=" Hz"), default=None, metavar="HZ",
                    help="torsional natural frequency from your own modal analysis (default, for every file type "
                         "and as the monitor node: estimated from the data of each window)")
+    from rotor_hht.cli_import import add_probe_options
+    add_probe_options(p)
     p.add_argument("--estimate-tn", action="store_true",
                    help="estimate the torsional natural frequency from each window even when --config gives one "
                         "(the default without --config)")
@@ -206,7 +211,21 @@ def _monitor_settings(args):
     return revolutions, tn, given, det
 
 
-def _cmd_analyze_archive(args) -> int:
+def _probe_overrides(args, angles=None, rotation=None) -> tuple:
+    """(angles or None, rotation or None): ``--probe-angles`` / ``--rotation`` (validated already), else
+    the ``--config`` file's ``probe_angles_deg`` / ``rotation`` (ValueError naming it)."""
+    from msgs_util.probes import check_angles
+    if args.config and (angles is None or rotation is None):
+        from rotor_hht.monitor_config import load_monitor_params
+        vals = load_monitor_params(args.config)
+        if angles is None and "probe_angles_deg" in vals:
+            angles = check_angles(vals["probe_angles_deg"], f"--config = {args.config!r}: probe_angles_deg")
+        if rotation is None and "rotation" in vals:
+            rotation = vals["rotation"]
+    return angles, rotation
+
+
+def _cmd_analyze_archive(args, angles=None, rotation=None) -> int:
     """``rotor-hht analyze DIR|GLOB``: every recording through the monitor on the study engine."""
     from rotor_hht.cli_engine import engine_kwargs
     from rotor_hht.studies.archive import analyze_archive, archive_files
@@ -214,13 +233,14 @@ def _cmd_analyze_archive(args) -> int:
         files = archive_files(args.file)
         output_dir(args.out_dir, "--out-dir")
         revolutions, tn, _given, det = _monitor_settings(args)
+        angles, rotation = _probe_overrides(args, angles, rotation)
         if args.workers is not None and args.workers < 0:
             return _error(f"--workers = {args.workers} is invalid: allowed an integer >= 0 for an archive")
         eng = engine_kwargs(SimpleNamespace(workers=None if args.scheduler else args.workers,
                                             scheduler=args.scheduler, batch_size=1))
         summary = analyze_archive(files, args.out_dir, revolutions=revolutions,
                                   torsional_hz=None if args.estimate_tn else tn, detector_config=det,
-                                  topic=args.topic,
+                                  topic=args.topic, probe_angles=angles, rotation=rotation,
                                   progress=not args.json, log=None if args.json else print, **eng)
     except (ValueError, OSError) as exc:
         return _error(str(exc))
@@ -242,9 +262,11 @@ def _cmd_analyze(args) -> int:
     from hht_monitor_node.analysis import analyze_arrays
     from hht_monitor_node.hht.emd import resolve_options
     from hht_monitor_node.recordings import load_recording
+    from rotor_hht.cli_import import probe_options
     from rotor_hht.studies.archive import is_archive
+    angles, rotation = probe_options(args)            # bad options before anything is written
     if is_archive(args.file):
-        return _cmd_analyze_archive(args)
+        return _cmd_analyze_archive(args, angles, rotation)
     src = Path(args.file)
     is_mcap = src.suffix.lower() == ".mcap" or src.is_dir()
     input_file(src, "FILE", allow_dir=is_mcap)
@@ -252,13 +274,16 @@ def _cmd_analyze(args) -> int:
     revolutions, tn, _tn_given, det = _monitor_settings(args)
     if args.estimate_tn:
         tn = None                                # estimated from the data, as the node does
+    angles, rotation = _probe_overrides(args, angles, rotation)
     if is_mcap:
-        return cmd_analyze_mcap(args, revolutions, tn, det)
+        return cmd_analyze_mcap(args, revolutions, tn, det, angles, rotation)
+    from hht_monitor_node.recordings import resolve_probes
     arrays, fs, f_rot = load_recording(args.file)
+    probes, probes_info = resolve_probes(args.file, angles, rotation)
     opts = resolve_options({"method": "mask"} if args.sift == "mask" else None, fs, f_rot)
     report = analyze_arrays(arrays, fs, f_rot, args.out_dir, revolutions=revolutions,
                             figures=not args.no_figures, source=src.name, torsional_hz=tn, detector_config=det,
-                            hht_options=opts)
+                            hht_options=opts, probes=probes, probes_info=probes_info)
     for w in report.get("warnings", []):
         print(f"rotor-hht analyze: warning: {w}", file=sys.stderr)
     report = _clean_json(report)
@@ -272,6 +297,7 @@ def _cmd_analyze(args) -> int:
                                  for m in w["imfs"])
                 why = f" ({w['reason']})" if w.get("decision") is None and w.get("reason") else ""
                 print(f"{c} window {w['index']}: orders [{orders}]  {imfs}  decision {w['decision']}{why}")
+        print(report["probes"]["note"])
         notes = {d.get("note") for d in report.get("decisions", []) if d and d.get("note")}
         for n in sorted(notes):
             print(f"note: {n}")
@@ -300,7 +326,8 @@ def _cmd_bench(args) -> int:
 
 # --------------------------------------------------------------------------- CLI (rotor-hht analyze FILE.mcap)
 
-def cmd_analyze_mcap(args, revolutions: int = 4, torsional_hz: float | None = None, detector_config=None) -> int:
+def cmd_analyze_mcap(args, revolutions: int = 4, torsional_hz: float | None = None, detector_config=None,
+                     probe_angles=None, rotation: str | None = None) -> int:
     """``rotor-hht analyze FILE.mcap --out-dir DIR [--json]``: 0 complete, 1 truncated (still analysed), 2 error.
 
     The torsional natural frequency is the node's default (estimated per window) unless
@@ -311,7 +338,7 @@ def cmd_analyze_mcap(args, revolutions: int = 4, torsional_hz: float | None = No
                        torsional_hz=torsional_hz, detector_config=detector_config,
                        workers=getattr(args, "workers", 2), topic=getattr(args, "topic", "rotor/vibration"),
                        hht_options={"method": "mask"} if getattr(args, "sift", "emd") == "mask" else None,
-                       require_window=True)
+                       require_window=True, probe_angles=probe_angles, rotation=rotation)
     if args.json:
         print(json.dumps(rep, indent=1))
     else:

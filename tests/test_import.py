@@ -196,3 +196,112 @@ def test_cli_import(tmp_path, original, capsys):
     assert main(["import", str(p), "--out", str(out), "--lateral-y", "missing", "--keyphasor", "kp",
                  "--sample-rate", "5000"]) == 2
     assert "lateral_y = 'missing' is invalid" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- probe geometry (msgs_util.probes)
+
+def _at_probes(a, angles, rotation):
+    """What probes at ``angles`` (deg from vertical up, clockwise seen from the drive end) read of the
+    rotor-frame motion (lateral_y up, lateral_z 90 deg in the direction of rotation)."""
+    import math
+    up, right = a["lateral_y_m"], a["lateral_z_m"] * (1.0 if rotation == "cw" else -1.0)
+    return [up * math.cos(math.radians(x)) + right * math.sin(math.radians(x)) for x in angles]
+
+
+def test_probe_geometry_import_mcap_analyze_round_trip(tmp_path, original, capsys):
+    """A plant with its probes 45 deg right and left of vertical, the shaft turning ccw: imported with its
+    geometry, the analysis reads it from the MCAP and gives the decisions of the rotor-frame original;
+    imported without, the analysis says it assumed the simulator's frame."""
+    from msgs_util.probes import DEFAULT_NOTE
+    from rotor_hht.cli import main
+    a, fs, ref, ref_results = original
+    p1, p2 = _at_probes(a, (45.0, -45.0), "ccw")
+    p = tmp_path / "plant.csv"
+    _write_csv(p, ["x_um", "y_um", "twist", "angle"], [p1 * 1e6, p2 * 1e6, a["torsional_rad"], a["shaft_angle_deg"]])
+    base = ["import", str(p), "--lateral-y", "x_um", "--lateral-z", "y_um", "--torsional", "twist", "--angle", "angle",
+            "--lateral-unit", "um", "--sample-rate", repr(fs)]
+    out = tmp_path / "plant.mcap"
+    assert main(base + ["--out", str(out), "--probe-angles", "45,-45", "--rotation", "ccw", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["probes"] == {"probe_angles_deg": [45.0, -45.0], "rotation": "ccw", "default": False}
+    assert main(["analyze", str(out), "--out-dir", str(tmp_path / "a"), "--json", "--no-figures",
+                 "--workers", "1"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["probes"]["source"] == "recording" and rep["probes"]["probe_angles_deg"] == [45.0, -45.0]
+    assert rep["probes"]["rotation"] == "ccw" and rep["probes"]["default"] is False
+    assert [(w["index"], w["window_decision"], w["decision"]) for w in rep["windows"]] == ref
+    for w, r in zip(rep["windows"], ref_results):
+        assert w["scores"] == pytest.approx(r.scores, abs=0.01)
+        assert w["probes"] == info["probes"]                         # the window's own record, as in the fault JSON
+    saved = json.loads((tmp_path / "a" / "analysis.json").read_text())
+    assert saved["probes"]["note"] == "probe geometry: from the recording (probes at 45, -45 deg, rotation ccw)"
+    # the same file, the geometry overridden on the command line: used, and said so
+    assert main(["analyze", str(out), "--out-dir", str(tmp_path / "b"), "--json", "--no-figures", "--no-summary",
+                 "--workers", "1", "--probe-angles=-45,45", "--rotation", "cw"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["probes"]["source"] == "option" and rep["probes"]["probe_angles_deg"] == [-45.0, 45.0]
+    assert rep["probes"]["recorded"]["rotation"] == "ccw"
+    # without a geometry: nothing in the recording, the simulator's default assumed, and the report says so
+    bare = tmp_path / "bare.mcap"
+    assert main(base + ["--out", str(bare)]) == 0
+    assert "no probe geometry given" in capsys.readouterr().out
+    assert main(["analyze", str(bare), "--out-dir", str(tmp_path / "c"), "--no-figures", "--no-summary",
+                 "--workers", "1"]) == 0
+    text = capsys.readouterr().out
+    assert DEFAULT_NOTE in text
+    saved = json.loads((tmp_path / "c" / "analysis.json").read_text())
+    assert saved["probes"]["source"] == "default" and saved["probes"]["default"] is True
+    assert saved["probes"]["probe_angles_deg"] == [0.0, 90.0] and saved["probes"]["rotation"] == "cw"
+    # read in the simulator's frame the mirrored 45-degree probes whirl backward at 1X
+    assert all(w["features"]["lat_1x_backward"] > 0.5 for w in saved["windows"])
+
+
+def test_one_probe_import_records_its_angle(tmp_path, original):
+    from hht_monitor_node.recordings import recording_probes
+    from msgs_util.probes import ProbeGeometry
+    from rotor_hht.cli import main
+    a, fs, _, _ = original
+    p = tmp_path / "one.csv"
+    _write_csv(p, ["x", "angle"], [_at_probes(a, (30.0,), "cw")[0], a["shaft_angle_deg"]])
+    out = tmp_path / "one.mcap"
+    assert main(["import", str(p), "--out", str(out), "--lateral-y", "x", "--angle", "angle", "--sample-rate",
+                 repr(fs), "--probe-angles", "30", "--rotation", "ccw"]) == 0
+    assert recording_probes(out) == ProbeGeometry((30.0,), "ccw")
+    with pytest.raises(ImportError_, match="probe_angles_deg"):
+        ImportSpec(lateral_y="x", shaft_angle="a", probes=ProbeGeometry((30.0, 120.0)))
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--probe-angles", "45"], "--probe-angles = '45' is invalid: allowed 2 angle(s), one per lateral probe"),
+    (["--probe-angles", "0,5"], "--probe-angles = '0,5' is invalid: allowed one or two finite probe angles"),
+    (["--probe-angles", "0,180"], "--probe-angles = '0,180' is invalid"),
+    (["--probe-angles", "45,x"], "--probe-angles = '45,x' is invalid: allowed A1 or A1,A2"),
+    (["--probe-angles", "1,2,3"], "--probe-angles = '1,2,3' is invalid"),
+    (["--rotation", "left"], "--rotation = 'left' is invalid: allowed one of 'cw', 'ccw'"),
+])
+def test_cli_probe_errors(tmp_path, original, capsys, extra, message):
+    from rotor_hht.cli import main
+    a, fs, _, _ = original
+    p = tmp_path / "e.csv"
+    _write_csv(p, ["y", "z", "angle"], [a["lateral_y_m"][:800], a["lateral_z_m"][:800], a["shaft_angle_deg"][:800]])
+    out = tmp_path / "e.mcap"
+    assert main(["import", str(p), "--out", str(out), "--lateral-y", "y", "--lateral-z", "z", "--angle", "angle",
+                 "--sample-rate", repr(fs), *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rotor-hht: error: ") and message in err and "Traceback" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--rotation", "up"], "--rotation = 'up' is invalid"),
+    (["--probe-angles=10,15"], "--probe-angles = '10,15' is invalid"),
+])
+def test_cli_analyze_probe_errors(tmp_path, capsys, extra, message):
+    from pathlib import Path
+
+    from rotor_hht.cli import main
+    bag = Path(__file__).resolve().parents[1] / "bags" / "paper_healthy.mcap"
+    assert main(["analyze", str(bag), "--out-dir", str(tmp_path / "x"), *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rotor-hht: error: ") and message in err and "Traceback" not in err
+    assert not (tmp_path / "x").exists()                 # refused before anything is written

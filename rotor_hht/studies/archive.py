@@ -19,6 +19,10 @@ Resumable: a file's rows are stored as one Parquet part as soon as its task comp
 (:class:`rotor_hht.studies.sweep_store.SweepStore`), keyed by the file's resolved path, size and
 modification time and the monitor settings; the same command again analyses only the files not
 stored yet (or changed since), and a folder made with other settings is refused.
+
+Probe geometry: each file's own (:func:`hht_monitor_node.recordings.resolve_probes`: its metadata,
+else the simulator's default), or ``probe_angles`` / ``rotation`` for every file (then part of the
+store's key).
 """
 from __future__ import annotations
 
@@ -108,8 +112,8 @@ def _analyze_one(item: dict) -> list[dict]:
             from hht_monitor_node.analyze_mcap import analyze_mcap
             rep = analyze_mcap(path, None, figures=False, summary=False, hhs=False, revolutions=st["revolutions"],
                                torsional_hz=st["torsional_hz"], detector_config=item["detector"], workers=1,
-                               topic=st["topic"], results=False,
-                               write_json=False, require_window=True)
+                               topic=st["topic"], results=False, write_json=False, require_window=True,
+                               probe_angles=st.get("probe_angles"), rotation=st.get("rotation"))
             windows = rep["windows"] + [                 # a discarded window is a row with its reason
                 {"index": d["window"], "first_index": d["first_index"],
                  "last_index": d["first_index"] + d["samples"] - 1, "error": f"discarded: {d['reason']}"}
@@ -117,11 +121,12 @@ def _analyze_one(item: dict) -> list[dict]:
             windows.sort(key=lambda w: w.get("index", 0))
         else:
             from hht_monitor_node.pipeline import MonitorPipeline, run_arrays
-            from hht_monitor_node.recordings import load_recording
+            from hht_monitor_node.recordings import load_recording, resolve_probes
             arrays, fs, _f_rot = load_recording(path)
+            probes, _ = resolve_probes(path, st.get("probe_angles"), st.get("rotation"))
             results, _ = run_arrays({k: arrays[k] for k in _MONITOR if k in arrays}, fs,
                                     pipeline=MonitorPipeline(item["detector"], revolutions=st["revolutions"],
-                                                             torsional_hz=st["torsional_hz"]))
+                                                             torsional_hz=st["torsional_hz"], probes=probes))
             windows = [r.as_dict() for r in results]
             if not windows:
                 raise ValueError(f"{path.name}: no complete window of {st['revolutions']} revolutions")
@@ -164,7 +169,7 @@ def _summary(table_rows: list[dict], files: list[Path]) -> dict:
 
 
 def analyze_archive(files: list[Path], out_dir, *, revolutions: int = 4, torsional_hz: float | None = None,
-                    detector_config=None,
+                    detector_config=None, probe_angles=None, rotation: str | None = None,
                     topic: str = "rotor/vibration", workers: int | None = None, scheduler: str | None = None,
                     batch_size: int | None = 1, progress: bool = True, log=print) -> dict:
     """Run the monitor over ``files`` on the engine into ``out_dir`` (resumable); the summary dict."""
@@ -173,6 +178,9 @@ def analyze_archive(files: list[Path], out_dir, *, revolutions: int = 4, torsion
     table_schema = schema()
     settings = {"kind": "rotor_hht.archive/1", "revolutions": int(revolutions), "torsional_hz": torsional_hz,
                 "topic": topic, "detector": None if detector_config is None else repr(detector_config)}
+    if probe_angles is not None or rotation is not None:     # only then: earlier stores keep their key
+        settings.update(probe_angles=None if probe_angles is None else [float(a) for a in probe_angles],
+                        rotation=rotation)
     store = SweepStore(out_dir, {"archive": True}, settings)
     done = {}
     old = store.load(table_schema)
