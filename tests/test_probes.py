@@ -331,3 +331,29 @@ def test_the_parallel_offline_path_turns_the_probes_as_the_serial_one(tmp_path):
     assert len(serial.results) == 3 and parallel.precomputed == 3
     for x, y in zip(serial.results, parallel.results):
         assert x.features == y.features and x.decision == y.decision and x.probes == y.probes == g.as_dict()
+
+
+def test_an_archive_uses_each_files_geometry_or_the_override(tmp_path):
+    """An elliptic 1X orbit (1e-5 m vertical, 3e-6 m horizontal) seen by probes at +45 / -45 deg: with the
+    file's geometry the archive's lateral_y 1X is the vertical 1e-5 m; overridden with the simulator's frame
+    it is what the +45 deg probe reads, sqrt((1 + 0.09) / 2) x 1e-5 m."""
+    import pyarrow.parquet as pq
+
+    from rotor_hht.studies.archive import analyze_archive
+    k = np.arange(12 * 360, dtype=np.float64)
+    th = np.deg2rad(k)
+    rng = np.random.default_rng(5)
+    y = 1e-5 * np.cos(th) + 1e-9 * rng.standard_normal(k.size)
+    z = 3e-6 * np.sin(th) + 1e-9 * rng.standard_normal(k.size)
+    g = ProbeGeometry((45.0, -45.0), "cw")
+    p1, p2 = _probe_readings(y, z, g.angles_deg, g.rotation)
+    path = tmp_path / "plant" / "ellipse.npz"
+    path.parent.mkdir()
+    np.savez(path, time_s=k / 5270.4, shaft_angle_deg=k, lateral_y_m=p1, lateral_z_m=p2, **g.npz_arrays())
+    for out, kw, expected in ((tmp_path / "own", {}, 1e-5),
+                              (tmp_path / "over", {"probe_angles": (0.0, 90.0), "rotation": "cw"},
+                               math.sqrt(1.09 / 2) * 1e-5)):
+        summary = analyze_archive([path], out, workers=0, progress=False, log=None, **kw)
+        assert summary["files_failed"] == 0 and summary["windows"] == 3, summary
+        rows = pq.read_table(summary["table"]).to_pylist()
+        assert [r["lateral_y_1X"] for r in rows] == pytest.approx([expected] * 3, rel=1e-3)
