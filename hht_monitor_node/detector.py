@@ -44,17 +44,23 @@ from dataclasses import asdict, dataclass, field
 
 from msgs_util.errors import fail
 
+from .baseline import Baseline
 from .features import FeatureConfig, invalid_features
+from .novelty import novelty_from_dict
 from .tunables import check_fields, tunable
 
-__all__ = ["CLASSES", "LEVELS", "LEVEL_CODES", "FAULTS", "MODES", "MODE_NOTES", "SILENT_TORSION_NOTE", "ScoreModel",
+__all__ = ["CLASSES", "DECISIONS", "UNKNOWN", "LEVELS", "LEVEL_CODES", "FAULTS", "MODES", "MODE_NOTES", "SILENT_TORSION_NOTE", "ScoreModel",
            "DetectorConfig",
            "Decision", "Detector", "InvalidWindow", "classify_window", "mode_of", "level_of", "decision_of",
-           "default_models", "models_from_dict"]
+           "default_models", "models_from_dict", "default_novelty", "contact_evidence"]
 
 CLASSES = ("healthy", "crack", "rub", "crack_rub")
-#: decision -> diagnostic level
-LEVELS = {"healthy": "OK", "crack": "WARN", "rub": "WARN", "crack_rub": "ERROR"}
+#: the decision of a window no class fits (novel features, or a rub score without contact evidence)
+UNKNOWN = "unknown"
+#: every decision a window can get
+DECISIONS = CLASSES + (UNKNOWN,)
+#: decision -> diagnostic level (unknown: WARN, the machine is not as any class the monitor knows)
+LEVELS = {"healthy": "OK", "crack": "WARN", "rub": "WARN", "crack_rub": "ERROR", UNKNOWN: "WARN"}
 #: level -> diagnostic_msgs/DiagnosticStatus byte
 LEVEL_CODES = {"OK": 0, "WARN": 1, "ERROR": 2}
 FAULTS = ("crack", "rub")
@@ -170,6 +176,12 @@ def default_models() -> dict:
     return models_from_dict(MODELS)
 
 
+def default_novelty() -> dict:
+    """The packaged novelty models, ``{mode: NoveltyModel}`` (:mod:`hht_monitor_node.novelty`)."""
+    from .score_model import NOVELTY
+    return novelty_from_dict(NOVELTY)
+
+
 @dataclass(frozen=True)
 class DetectorConfig:
     """Decision settings (declared once: :mod:`.tunables`; defaults documented in docs/detector.md); the
@@ -189,9 +201,31 @@ class DetectorConfig:
                            "`confirm` consecutive windows", lo=0.0, hi=1.0)
     confirm: int = tunable(2, "hysteresis: consecutive windows beyond enter / leave that change a fault's state",
                            "windows", lo=1, hi=100)
+    contact_comb_snr: float = tunable(1.5, "contact evidence: the lateral comb (lat_comb_snr, orders >= "
+                                      "comb_min_order without the strongest lines) at least this x the noise floor "
+                                      "(white noise alone: 0.94 +- 0.12, at most 1.41 in 400 windows)", lo=1.0,
+                                      hi=1e6)
+    contact_subharmonic_snr: float = tunable(2.0, "contact evidence: the lateral half orders (1/2X, 3/2X ...: "
+                                             "period-2 motion) at least this x the noise floor (noise alone: "
+                                             "1.01 +- 0.14, at most 1.51 in 400 windows)", lo=1.0, hi=1e6)
+    contact_tors_comb_snr: float = tunable(2.0, "contact evidence with a torsional channel: its comb above the "
+                                           "natural frequency (tors_comb_snr) at least this x the noise floor (noise "
+                                           "alone: 0.90 +- 0.16, at most 1.50 in 400 windows)", lo=1.0, hi=1e6)
+    contact_ring_peak: float = tunable(15.0, "contact evidence: a free vibration between the synchronous lines "
+                                       "(lat_ring_peak, tors_ring_peak: a natural frequency each contact rings up) at "
+                                       "least this x their median (white noise: 4.2 +- 1.0, at most 9.1 in 400 "
+                                       "windows)", lo=1.0, hi=1e9)
+    novelty_factor: float = tunable(1.0, "a window is unknown when its novelty distance exceeds this x the limit "
+                                    "fitted on the tuning windows (their 99.9 % quantile); 0 = never", lo=0.0,
+                                    hi=100.0)
+    baseline_windows: int = tunable(8, "per-machine baseline: the first this many decided windows; later windows "
+                                    "report their change from it (0 = no baseline)", "windows", lo=0, hi=100000,
+                                    runtime=False)
     features: FeatureConfig = field(default_factory=FeatureConfig)
     #: {mode: {fault: ScoreModel}}; default: the packaged models
     models: dict = field(default_factory=default_models)
+    #: {mode: NoveltyModel}; default: the packaged ones ({} = no novelty check)
+    novelty: dict = field(default_factory=default_novelty)
 
     def __post_init__(self):
         check_fields(self, "DetectorConfig.")
@@ -201,12 +235,16 @@ class DetectorConfig:
         if not isinstance(self.features, FeatureConfig):
             fail("DetectorConfig.features", self.features, "a FeatureConfig")
         object.__setattr__(self, "models", models_from_dict(self.models))
+        object.__setattr__(self, "novelty", novelty_from_dict(self.novelty))
 
     def as_dict(self) -> dict:
         d = {k: getattr(self, k) for k in ("min_1x_share", "min_torsional_share", "decide", "enter", "leave",
-                                           "confirm")}
+                                           "confirm", "contact_comb_snr", "contact_subharmonic_snr",
+                                           "contact_tors_comb_snr", "contact_ring_peak", "novelty_factor",
+                                           "baseline_windows")}
         d["features"] = self.features.as_dict()
         d["models"] = {m: {f: s.as_dict() for f, s in per.items()} for m, per in self.models.items()}
+        d["novelty"] = {m: n.as_dict() for m, n in self.novelty.items()}
         return d
 
 
@@ -221,6 +259,10 @@ class Decision:
     window_decision: str = ""      # the decision of this window alone (no hysteresis)
     mode: str = "full"             # which channels decided (MODES)
     note: str = ""                 # MODE_NOTES[mode], e.g. "torsional channel absent: lateral rules only"
+    contact: tuple = ()            # the evidence of contact found (a rub is claimed only with some)
+    novelty: dict | None = None    # novelty.NoveltyModel.assess (None: no novelty model for the mode)
+    reason: str = ""               # why the window is unknown, or why a rub score was not taken as a rub
+    baseline: dict | None = None   # change from the machine's baseline (baseline.Baseline.update)
 
     @property
     def level_code(self) -> int:
@@ -233,7 +275,8 @@ class Decision:
 
     def as_dict(self) -> dict:
         return {"decision": self.decision, "level": self.level, "window_decision": self.window_decision,
-                "mode": self.mode, "note": self.note,
+                "mode": self.mode, "note": self.note, "reason": self.reason, "contact": list(self.contact),
+                "novelty": self.novelty, "baseline": self.baseline,
                 "scores": {k: round(v, 4) for k, v in self.scores.items()},
                 "evidence": {f: [{k: (round(v, 6) if isinstance(v, float) else v) for k, v in e.items()}
                                  for e in self.evidence[f]] for f in FAULTS},
@@ -245,10 +288,45 @@ def decision_of(crack: bool, rub: bool) -> str:
 
 
 def level_of(decision: str) -> str:
-    """OK (healthy), WARN (one fault), ERROR (both)."""
+    """OK (healthy), WARN (one fault, or unknown), ERROR (both)."""
     if decision not in LEVELS:
-        fail("decision", decision, "one of " + ", ".join(CLASSES))
+        fail("decision", decision, "one of " + ", ".join(DECISIONS))
     return LEVELS[decision]
+
+
+def _at_least(features: dict, key: str, limit: float):
+    v = features.get(key)
+    return v if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= limit else None
+
+
+def contact_evidence(features: dict, mode: str, config: "DetectorConfig | None" = None) -> list[str]:
+    """The evidence of rotor-stator contact in a window, one line each (empty: none). A rub is claimed only
+    with some: contact impulses excite every order (a comb far above the few harmonics a smooth
+    nonlinearity gives), an intermittent contact makes the lateral motion period-2 (half orders), each
+    contact rings a natural frequency, which stands between the orders when the motion does not repeat
+    every revolution or two (ring peaks), and a torsional channel's comb reaches far above its natural
+    frequency after each friction impulse. The
+    torsional half orders are not taken: free torsional vibration at a natural frequency that lies on a half
+    order (95.4 Hz is 6.5X at 14.64 Hz) would pass for period-2 motion."""
+    cfg = config or DetectorConfig()
+    out = []
+    v = _at_least(features, "lat_comb_snr", cfg.contact_comb_snr)
+    if v is not None:
+        out.append(f"lateral comb at orders >= {cfg.features.comb_min_order:g}X: {v:.3g} x the noise floor")
+    v = _at_least(features, "lat_subharmonic_snr", cfg.contact_subharmonic_snr)
+    if v is not None:
+        out.append(f"lateral half orders (period-2 motion): {v:.3g} x the noise floor")
+    v = _at_least(features, "lat_ring_peak", cfg.contact_ring_peak)
+    if v is not None:
+        out.append(f"lateral free vibration between the orders (a ring each contact excites): {v:.3g} x their median")
+    if "torsional" in MODES[mode]:
+        v = _at_least(features, "tors_comb_snr", cfg.contact_tors_comb_snr)
+        if v is not None:
+            out.append(f"torsional comb above the natural frequency: {v:.3g} x the noise floor")
+        v = _at_least(features, "tors_ring_peak", cfg.contact_ring_peak)
+        if v is not None:
+            out.append(f"torsional ring between the orders: {v:.3g} x their median")
+    return out
 
 
 def mode_of(features: dict, min_torsional_share: float = 0.1) -> tuple[str, str]:
@@ -296,15 +374,39 @@ def _scores(features: dict, cfg: DetectorConfig) -> tuple[dict, dict, str, str]:
     return scores, ev, mode, note
 
 
+def _judge(features: dict, cfg: DetectorConfig) -> tuple[Decision, dict]:
+    """The window's decision and the scores that drive the hysteresis (a rub score without contact evidence
+    counts as no rub)."""
+    scores, ev, mode, note = _scores(features, cfg)
+    contact = contact_evidence(features, mode, cfg)
+    crack = scores["crack"] >= cfg.decide
+    rub_score = scores["rub"] >= cfg.decide
+    rub = rub_score and bool(contact)
+    nm = cfg.novelty.get(mode)
+    nov = nm.assess(features, cfg.novelty_factor) if nm is not None else None
+    reason = ""
+    if nov is not None and nov["novel"]:
+        reason = (f"unlike every class the monitor was fitted on: novelty {nov['distance']:g} > {nov['limit']:g} "
+                  f"(nearest {nov['nearest']}; {nov['farthest']} at z = {nov['farthest_z']:g} against "
+                  f"{nov['nearest_mean_z']:g} there)")
+    elif rub_score and not rub:
+        reason = (f"rub score {scores['rub']:.2f} without contact evidence (no comb of high orders, no half "
+                  "orders" + (", no torsional comb" if "torsional" in MODES[mode] else "") + "): no rub claimed")
+    d = UNKNOWN if (nov is not None and nov["novel"]) or (rub_score and not rub and not crack) else \
+        decision_of(crack, rub)
+    gated = {"crack": scores["crack"], "rub": scores["rub"] if contact else 0.0}
+    return Decision(decision=d, level=LEVELS[d], scores=scores, evidence=ev, window_decision=d, mode=mode, note=note,
+                    contact=tuple(contact), novelty=nov, reason=reason), gated
+
+
 def classify_window(features: dict, config: DetectorConfig | None = None) -> Decision:
-    """The decision of one window on its own (pure function of the features); raises :class:`InvalidWindow`
-    (with the reason) for a window that gets no decision."""
+    """The decision of one window on its own (pure function of the features): healthy, crack, rub, crack_rub
+    or unknown (:data:`UNKNOWN`, with the reason); raises :class:`InvalidWindow` (with the reason) for a
+    window that gets no decision."""
     cfg = config or DetectorConfig()
     if not isinstance(cfg, DetectorConfig):
         fail("config", cfg, "a DetectorConfig")
-    scores, ev, mode, note = _scores(features, cfg)
-    d = decision_of(scores["crack"] >= cfg.decide, scores["rub"] >= cfg.decide)
-    return Decision(decision=d, level=LEVELS[d], scores=scores, evidence=ev, window_decision=d, mode=mode, note=note)
+    return _judge(features, cfg)[0]
 
 
 class Detector:
@@ -315,7 +417,7 @@ class Detector:
     >>> det.reset()                   # e.g. after a gap in the data
     """
 
-    def __init__(self, config: DetectorConfig | None = None):
+    def __init__(self, config: DetectorConfig | None = None, baseline: "Baseline | dict | None" = None):
         cfg = config or DetectorConfig()
         if not isinstance(cfg, DetectorConfig):
             fail("config", cfg, "a DetectorConfig")
@@ -323,6 +425,11 @@ class Detector:
         self.active: dict = {f: None for f in FAULTS}
         self.streak: dict = {f: 0 for f in FAULTS}      # consecutive windows pointing the other way
         self.n_windows = 0
+        if isinstance(baseline, dict):
+            baseline = Baseline.from_dict(baseline)
+        elif baseline is not None and not isinstance(baseline, Baseline):
+            fail("baseline", type(baseline).__name__, "a Baseline, its stored form (a mapping) or None")
+        self.baseline = baseline if baseline is not None else Baseline(cfg.baseline_windows)
 
     def reset(self) -> None:
         self.active = {f: None for f in FAULTS}
@@ -346,8 +453,13 @@ class Detector:
         return decision_of(bool(self.active["crack"]), bool(self.active["rub"]))
 
     def update(self, features: dict) -> Decision:
-        """Classify one window and advance the hysteresis; :class:`InvalidWindow` leaves the state as it was."""
-        w = classify_window(features, self.config)
-        d = self.step(w.scores)
+        """Classify one window and advance the hysteresis; :class:`InvalidWindow` leaves the state as it was, and
+        so does an unknown window (its decision is unknown, the faults' states wait for a known one)."""
+        w, gated = _judge(features, self.config)
+        nm = self.config.novelty.get(w.mode)
+        base = self.baseline.update(nm.z(features), nm.features, w.mode) if nm is not None else \
+            {"state": "off", "note": f"no novelty model for mode {w.mode!r}"}
+        d = UNKNOWN if w.window_decision == UNKNOWN else self.step(gated)
         return Decision(decision=d, level=LEVELS[d], scores=w.scores, evidence=w.evidence,
-                        window_decision=w.window_decision, mode=w.mode, note=w.note)
+                        window_decision=w.window_decision, mode=w.mode, note=w.note, contact=w.contact,
+                        novelty=w.novelty, reason=w.reason, baseline=base)

@@ -16,7 +16,16 @@ floor), so units, gains and the unbalance level cancel.
 Orders (:mod:`.orders`): the window holds ``n_rev`` whole revolutions, so the order
 bins k / n_rev are orthogonal; for four revolutions the odd quarter orders carry only
 noise (a steady motion repeats after one or two revolutions) and give the window's
-noise floor. Powers are shares of the channel's variance (both probes summed).
+noise floor: their mean power, plus ``floor_db`` (-80 dB) of the channel's variance per bin on
+every bin, as if white noise of that level were added, so that a noise-free window (a
+simulation, whose floor is round-off, ~1e-30) is analysed as a window with that noise instead
+of giving ratios of 1e24 (an empty band then has a ratio of 1 to the floor, as in a noisy
+window). Powers are shares of the channel's variance (both probes summed).
+
+Bounded features: every ratio is to a quantity a decided window has, bounded away from zero
+(the 1X share, the whole 1X of the orbit, the floor above), and an order (2X, 3X) counts in the
+ratio and orbit features only where its power stands ``order_snr_min`` (10) x above the floor;
+below, the feature is 0 (that order is not in the window), not a ratio of noise.
 
 Features (keys; physics in ``docs/detector.md``):
 
@@ -32,8 +41,9 @@ torsional (absent without a torsional channel or when it is flat in the window)
     ``tors_ring_share``: share within one order of the natural frequency (the ring
     each contact leaves: a rub's friction impulse);
     ``tors_comb_snr``: mean power of the synchronous lines from 2.5 orders above the
-    natural frequency to the highest order analysed, over the noise floor (an impulse
-    excites every order; a smooth crack forcing only the first few);
+    natural frequency to the highest order analysed, less the ``comb_drop`` strongest, over
+    the noise floor (an impulse excites every order; a smooth crack forcing only the first few);
+    ``tors_ring_peak``: as ``lat_ring_peak``, of the torsional channel;
     ``tors_subharmonic_share``, ``tors_subharmonic_snr``: at the half orders 0.5X, 1.5X ...
     (period-2 motion);
     HHT of the ring band (+-``tn_band``): ``tors_tn_share`` (IMF energy whose IF is in
@@ -43,15 +53,27 @@ lateral (one or two probes)
     ``lat_1x_share``: variance share at 1X (about 1 for a rotor, 2 / N for noise alone);
     ``lat_2x_1x``, ``lat_3x_1x``: amplitude ratios to 1X; ``lat_high_share``,
     ``lat_high_snr``: synchronous orders >= 4X (contact impulses) above / over the noise
-    floor; ``lat_subharmonic_share``, ``lat_subharmonic_snr``; per probe ``lat_y_2x``,
+    floor; ``lat_comb_snr``: mean power of the synchronous lines from ``comb_min_order`` (8X)
+    to the highest order, less the ``comb_drop`` (2) strongest, over the noise floor: impacts
+    excite every order, a breathing crack only its first few harmonics (white noise alone
+    gives 0.9 +- 0.15); ``lat_ring_peak``: the strongest bin between the synchronous lines from
+    ``ring_min_order`` (1.5X) up over their median (white noise ~8; a natural frequency rung by
+    contacts that is not synchronous stands far above); ``lat_subharmonic_share``,
+    ``lat_subharmonic_snr``; per probe ``lat_y_2x``,
     ``lat_y_3x`` (``lat_z_...``); HHT: ``burst_rate``, ``burst_angles_deg``,
     ``burst_angle_spread_deg``, ``burst_energy`` (high-IF bursts), ``if1x_fluct`` (the 1X
     IMF's IF fluctuation within a revolution).
-two probes only (the orbit ``q = y + j z``, forward / backward whirl ``Q_{+k}``, ``Q_{-k}``)
+two probes only (the orbit ``q = y + j z`` in the rotor frame: y up, z at 90 deg in the sense of
+rotation, so forward whirl ``Q_{+k}`` turns with the shaft and ``Q_{-k}`` against it; a plant's
+probe angles and direction of rotation are turned into this frame before the features,
+``msgs_util.probes``). Each order is over the whole 1X, ``|Q_1| = sqrt(|Q_{+1}|^2 + |Q_{-1}|^2)``,
+which a decided window has whichever way it whirls:
     ``lat_2x_whirl``, ``lat_3x_whirl``: minor semi-axis of the 2X (3X) orbit ellipse,
-    ``| |Q_{+k}| - |Q_{-k}| |`` / ``|Q_{+1}|`` (a crack breathing under gravity whirls at 2X;
+    ``| |Q_{+k}| - |Q_{-k}| |`` / ``|Q_1|`` (a crack breathing under gravity whirls at 2X;
     a rub's harmonics are straight lines along the contact normal); ``lat_2x_major``,
-    ``lat_3x_major``: major semi-axis / ``|Q_{+1}|``; ``lat_1x_backward``: ``|Q_{-1}| / |Q_{+1}|``.
+    ``lat_3x_major``: major semi-axis / ``|Q_1|`` (0 where the order is below the floor);
+    ``lat_1x_backward``: ``|Q_{-1}| / |Q_1|``, in [0, 1] (reported; no score uses it: a
+    backward 1X orbit is no crack or rub by itself).
 
 ``channels`` (e.g. ``"lateral_y,lateral_z,torsional"``) and ``torsional_status``
 (``ok``, ``absent``, ``flat``) say what was used. A feature that cannot be computed is
@@ -61,74 +83,32 @@ detector refuses a window whose model needs one. Bad arguments raise ``ValueErro
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from msgs_util.errors import fail
 
+from .feature_config import HIGH_ORDER, FeatureConfig
 from .hht import hht
 from .hht._checks import check_rate, check_signal
+from .hht_features import bursts, if_fluct, tn_features
 from .orders import OrderBasis, order_spectrum, shaft_angle_rad, whirl_components
 from .torsional_estimate import MIN_ORDER, estimate_torsional_frequency
-from .tunables import check_fields, tunable
 
 __all__ = ["FeatureConfig", "window_features", "compute_features", "invalid_features", "drop_torsional",
            "whirl_components", "FEATURE_KEYS", "LATERAL_KEYS", "ORBIT_KEYS", "TORSIONAL_KEYS",
            "HIGH_ORDER"]
 
 
-#: lowest order of the lateral "high orders" (contact impulses; a crack's 2X and 3X lie below)
-HIGH_ORDER = 4.0
-
-
-@dataclass(frozen=True)
-class FeatureConfig:
-    """Tunables of the feature extraction (declared once: :mod:`.tunables`; defaults documented in
-    docs/detector.md)."""
-
-    tn_band: float = tunable(0.12, "half-width of the HHT band around the torsional natural frequency, as a "
-                             "fraction of it", lo=0.0, hi=0.5, lo_open=True)
-    max_order: float = tunable(40.0, "highest order analysed (also at most 0.4 fs / f_rot)", lo=4.0, hi=1000.0,
-                               lo_open=True)
-    mod_max_order: float = tunable(6.0, "highest modulating order searched (half orders 0.5X ... this)", lo=0.5,
-                                   hi=50.0, lo_open=True)
-    burst_min_order: float = tunable(3.5, "lateral burst band: lowest order", lo=1.0, hi=1000.0, lo_open=True)
-    burst_max_order: float = tunable(15.0, "lateral burst band: highest order (above burst_min_order)", lo=1.0,
-                                     hi=1000.0, lo_open=True)
-    burst_factor: float = tunable(4.0, "a burst: smoothed band energy above this x its median", lo=1.0, hi=1e6,
-                                  lo_open=True)
-    burst_min_level: float = tunable(2e-3, "a burst: smoothed band energy above this x the 1X energy", lo=0.0,
-                                     hi=1e6, lo_open=True)
-    burst_smooth_deg: float = tunable(10.0, "smoothing of the burst-band energy", "shaft degrees", lo=0.0,
-                                      hi=360.0, lo_open=True)
-    burst_merge_deg: float = tunable(30.0, "bursts closer than this are merged", "shaft degrees", lo=0.0, hi=360.0,
-                                     lo_open=True)
-    if_bin_deg: float = tunable(10.0, "shaft-angle bin of the 1X instantaneous-frequency profile", "deg", lo=0.0,
-                                hi=180.0, lo_open=True)
-    #: no sensor resolves less (the simulator's uncracked rotor without rub twists by ~1e-19 rad, rounding)
-    torsional_floor_rad: float = tunable(1e-12, "a torsional channel with an RMS below this is flat (lateral rules "
-                                         "decide)", "rad", lo=0.0, hi=1.0, lo_open=True)
-
-    def __post_init__(self):
-        check_fields(self, "FeatureConfig.")
-        if self.burst_max_order <= self.burst_min_order:
-            fail("FeatureConfig.burst_max_order", self.burst_max_order,
-                 f"a number > burst_min_order = {self.burst_min_order}")
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-
 #: numeric feature keys by group (present when the group's channels are)
 LATERAL_KEYS = ("f_rot_hz", "fs_hz", "n_rev", "lat_1x_share", "lat_2x_1x", "lat_3x_1x", "lat_high_share",
-                "lat_high_snr", "lat_subharmonic_share", "lat_subharmonic_snr", "lat_y_2x", "lat_y_3x",
+                "lat_high_snr", "lat_comb_snr", "lat_ring_peak", "lat_subharmonic_share", "lat_subharmonic_snr", "lat_y_2x", "lat_y_3x",
                 "burst_rate", "burst_angle_spread_deg", "burst_energy", "if1x_fluct_y", "if1x_fluct")
 ORBIT_KEYS = ("lat_z_2x", "lat_z_3x", "lat_2x_whirl", "lat_2x_major", "lat_3x_whirl", "lat_3x_major",
               "lat_1x_backward", "if1x_fluct_z")
 TORSIONAL_KEYS = ("torsional_hz", "tn_order", "tn_agreement", "tn_damping_ratio", "tors_signal_share", "tors_1x_share",
                   "tors_2x_share", "tors_3x_share", "tors_high_share", "tors_ring_share", "tors_comb_snr",
-                  "tors_subharmonic_share", "tors_subharmonic_snr", "tors_tn_share", "tors_tn_mod_depth",
+                  "tors_subharmonic_share", "tors_subharmonic_snr", "tors_ring_peak", "tors_tn_share", "tors_tn_mod_depth",
                   "tors_tn_mod_order", "tors_tn_mod_periodicity")
 #: every numeric key (a window has those of its channels)
 FEATURE_KEYS = LATERAL_KEYS + ORBIT_KEYS + TORSIONAL_KEYS
@@ -155,130 +135,15 @@ def _ratio(a: float, b: float) -> float:
     return float(a / b) if b > 0 and math.isfinite(a / b) else math.nan
 
 
-def _moving_average(x: np.ndarray, m: int) -> np.ndarray:
-    if m <= 1:
-        return x
-    k = np.ones(m) / m
-    pad = m // 2
-    xp = np.pad(x, (pad, m - 1 - pad), mode="edge")
-    return np.convolve(xp, k, mode="valid")
-
-
-def _band_energy(r, lo: float, hi: float) -> np.ndarray:
-    """Instantaneous energy a^2 summed over the IMF samples with IF in [lo, hi] (per sample)."""
-    if r.n_imf == 0:
-        return np.zeros(r.signal.size)
-    m = (r.frequency >= lo) & (r.frequency <= hi)
-    return np.sum(np.where(m, r.amplitude ** 2, 0.0), axis=0)
-
-
 def _subharmonic(spec):
     """Mask of the half orders 0.5X, 1.5X, ... of an order spectrum."""
     o = spec.orders
     return spec.synchronous & (np.abs(o - np.round(o)) > 0.25)
 
 
-def _tn_features(r, fs: float, f_rot: float, tn: float, n_rev: float, cfg: FeatureConfig) -> dict:
-    """HHT of the ring band: share of the IMF energy whose IF is within +-tn_band of ``tn``, and the
-    amplitude modulation of that band (depth, order, periodicity). Depth and order are NaN when the
-    band holds no energy."""
-    nan = math.nan
-    out = {"tors_tn_share": 0.0, "tors_tn_mod_depth": nan, "tors_tn_mod_order": nan,
-           "tors_tn_mod_periodicity": nan}
-    m = r.interior
-    total = float(np.sum(r.amplitude[:, m] ** 2)) if r.n_imf else 0.0
-    if total <= 0 or not (math.isfinite(tn) and tn > 0):
-        return out
-    e = _band_energy(r, tn * (1 - cfg.tn_band), tn * (1 + cfg.tn_band))
-    out["tors_tn_share"] = float(e[m].sum() / total)
-    env = _moving_average(np.sqrt(e), max(1, int(round(fs / tn))))
-    ei = env[m]
-    mean = float(ei.mean())
-    if mean <= 0:
-        return out
-    out["tors_tn_mod_depth"] = float(math.sqrt(2.0) * ei.std() / mean)
-    spec = np.abs(np.fft.rfft(env - env.mean())) ** 2
-    n = env.size
-    bins = np.arange(spec.size)
-    orders = bins * (fs / n) / f_rot
-    half = np.abs(orders * 2 - np.round(orders * 2)) < 0.5 / max(n_rev, 1.0)
-    cand = half & (orders >= 0.5 - 1e-9) & (orders <= cfg.mod_max_order + 1e-9)
-    allb = (orders > 0.5 / max(n_rev, 1.0) * 0.999) & (orders <= cfg.mod_max_order + 1e-9)
-    if np.any(cand) and spec[allb].sum() > 0:
-        k = int(bins[cand][np.argmax(spec[cand])])
-        out["tors_tn_mod_order"] = float(round(2 * orders[k]) / 2)
-        out["tors_tn_mod_periodicity"] = float(spec[cand].sum() / spec[allb].sum())
-    return out
-
-
-def _imf_1x(r, f_rot: float) -> int | None:
-    if r.n_imf == 0:
-        return None
-    mf = r.mean_frequency
-    share = r.energy_share
-    ok = np.isfinite(mf) & (mf > 0.6 * f_rot) & (mf < 1.6 * f_rot)
-    if np.any(ok):
-        return int(np.flatnonzero(ok)[np.argmax(share[ok])])
-    good = np.isfinite(mf) & (mf > 0)
-    if not np.any(good):
-        return None
-    idx = np.flatnonzero(good)
-    return int(idx[np.argmin(np.abs(np.log(mf[good] / f_rot)))])
-
-
-def _if_fluct(r, f_rot: float, theta: np.ndarray, cfg: FeatureConfig) -> float:
-    """Std over shaft-angle bins of the 1X IMF's amplitude-weighted IF, / f_rot (NaN without a 1X IMF)."""
-    k = _imf_1x(r, f_rot)
-    if k is None:
-        return math.nan
-    m = r.interior
-    f = r.frequency[k, m]
-    w = r.amplitude[k, m] ** 2
-    ang = np.mod(np.rad2deg(theta[m]), 360.0)
-    nb = max(1, int(round(360.0 / cfg.if_bin_deg)))
-    b = np.minimum((ang / 360.0 * nb).astype(int), nb - 1)
-    sw = np.bincount(b, weights=w, minlength=nb)
-    sf = np.bincount(b, weights=w * f, minlength=nb)
-    ok = sw > 0
-    if ok.sum() < 2:
-        return math.nan
-    prof = sf[ok] / sw[ok]
-    return float(np.std(prof) / f_rot)
-
-
-def _bursts(hhts: list, f_rot: float, fs: float, theta: np.ndarray, e1x: float, cfg: FeatureConfig) -> dict:
-    out = {"burst_rate": 0.0, "burst_angle_spread_deg": 0.0, "burst_energy": 0.0, "burst_angles_deg": []}
-    lo, hi = cfg.burst_min_order * f_rot, cfg.burst_max_order * f_rot
-    e = sum(_band_energy(r, lo, hi) for r in hhts)
-    n = e.size
-    spr = fs / f_rot                                   # samples per revolution
-    e = _moving_average(e, max(1, int(round(cfg.burst_smooth_deg / 360.0 * spr))))
-    m = hhts[0].interior
-    if not (e1x > 0) or not np.any(m):
-        return {k: (math.nan if k != "burst_angles_deg" else []) for k in out}
-    med = float(np.median(e[m]))
-    thr = max(cfg.burst_factor * med, cfg.burst_min_level * e1x)
-    above = (e > thr) & m
-    if not np.any(above):
-        return out
-    idx = np.flatnonzero(above)
-    gap = max(1, int(round(cfg.burst_merge_deg / 360.0 * spr)))
-    segs = np.split(idx, np.flatnonzero(np.diff(idx) > gap) + 1)
-    peaks = [int(s[np.argmax(e[s])]) for s in segs]
-    angles = [float(np.mod(np.rad2deg(theta[p]), 360.0)) for p in peaks]
-    n_rev_int = float(m.sum()) / spr
-    out["burst_rate"] = float(len(segs) / n_rev_int) if n_rev_int > 0 else math.nan
-    out["burst_angles_deg"] = [round(a, 1) for a in angles]
-    if len(angles) > 1:
-        zc = np.exp(1j * np.deg2rad(angles))
-        R = min(1.0, float(abs(zc.mean())))
-        out["burst_angle_spread_deg"] = float(np.rad2deg(math.sqrt(max(0.0, -2.0 * math.log(max(R, 1e-12))))))
-    out["burst_energy"] = float(e[above].sum() / (e1x * n))
-    return out
-
-
-def _torsional_orders(t: np.ndarray, theta, fs, f_rot, n_rev, hi, E, torsional_hz) -> tuple[dict, float]:
-    spec = order_spectrum(t, theta, n_rev, hi, E)
+def _torsional_orders(t: np.ndarray, theta, fs, f_rot, n_rev, hi, E, torsional_hz, cfg: FeatureConfig
+                      ) -> tuple[dict, float]:
+    spec = order_spectrum(t, theta, n_rev, hi, E, floor_min=cfg.floor_share)
     est = estimate_torsional_frequency(t, fs, f_rot, theta, n_rev=n_rev, max_order=hi, spectrum=spec,
                                        phasor_rows=E)
     f: dict = {"tn_agreement": est.agreement, "tn_damping_ratio": est.damping_ratio}
@@ -296,37 +161,51 @@ def _torsional_orders(t: np.ndarray, theta, fs, f_rot, n_rev, hi, E, torsional_h
     f["tors_high_share"] = spec.excess(spec.band(MIN_ORDER, hi))
     if math.isfinite(k):
         f["tors_ring_share"] = spec.excess(spec.band(k - 1.0, k + 1.0))
-        f["tors_comb_snr"] = spec.snr(spec.band(min(k + 2.5, hi - 5.0), hi))
+        f["tors_comb_snr"] = spec.snr(spec.band(min(k + 2.5, hi - 5.0), hi), drop=cfg.comb_drop)
     else:
         f["tors_ring_share"] = f["tors_comb_snr"] = math.nan
     sub = _subharmonic(spec)
     f["tors_subharmonic_share"], f["tors_subharmonic_snr"] = spec.excess(sub), spec.snr(sub)
+    f["tors_ring_peak"] = spec.ring_peak(cfg.ring_min_order)
     return f, tn
 
 
-def _lateral_orders(chans: list, theta, n_rev, hi, E) -> dict:
-    spec = order_spectrum(chans, theta, n_rev, hi, E)
+def _lateral_orders(chans: list, theta, n_rev, hi, E, cfg: FeatureConfig) -> tuple[dict, object]:
+    spec = order_spectrum(chans, theta, n_rev, hi, E, floor_min=cfg.floor_share)
     s1 = spec.at(1.0)
-    f = {"lat_1x_share": s1, "lat_2x_1x": math.sqrt(_ratio(spec.at(2.0), s1)) if s1 > 0 else math.nan,
-         "lat_3x_1x": math.sqrt(_ratio(spec.at(3.0), s1)) if s1 > 0 else math.nan}
+    keep = {k: spec.above(float(k), cfg.order_snr_min) for k in (2, 3)}    # the order stands above the floor
+
+    def amp_ratio(k):
+        return math.sqrt(_ratio(spec.at(float(k)), s1)) if keep[k] else 0.0
+    f = {"lat_1x_share": s1, "lat_2x_1x": amp_ratio(2) if s1 > 0 else math.nan,
+         "lat_3x_1x": amp_ratio(3) if s1 > 0 else math.nan}
     high = spec.band(HIGH_ORDER, hi)
     f["lat_high_share"], f["lat_high_snr"] = spec.excess(high), spec.snr(high)
+    f["lat_comb_snr"] = spec.snr(spec.band(min(cfg.comb_min_order, hi - 5.0), hi), drop=cfg.comb_drop)
+    f["lat_ring_peak"] = spec.ring_peak(cfg.ring_min_order)
     sub = _subharmonic(spec)
     f["lat_subharmonic_share"], f["lat_subharmonic_snr"] = spec.excess(sub), spec.snr(sub)
     rows = [n_rev - 1, 2 * n_rev - 1, 3 * n_rev - 1]           # orders 1, 2, 3 among the k / n_rev bins
     for name, c in zip(("y", "z"), chans):
         a = np.abs(E.coefficients(c)[rows])
-        f[f"lat_{name}_2x"], f[f"lat_{name}_3x"] = _ratio(a[1], a[0]), _ratio(a[2], a[0])
-    return f
+        f[f"lat_{name}_2x"] = _ratio(a[1], a[0]) if keep[2] else 0.0
+        f[f"lat_{name}_3x"] = _ratio(a[2], a[0]) if keep[3] else 0.0
+    return f, spec
 
 
-def _orbit(y, z, theta) -> dict:
+def _orbit(y, z, theta, spec, cfg: FeatureConfig) -> dict:
+    """Whirl of the orbit ``y + j z`` (rotor frame: forward = the sense of rotation), each order over the
+    whole 1X, ``sqrt(|Q+1|^2 + |Q-1|^2)``, which a window that gets a decision has (``min_1x_share``) whichever
+    way it whirls; 2X and 3X count only above the noise floor (``order_snr_min``), else 0."""
     fwd, bwd = whirl_components(y, z, theta, (1, 2, 3))
     F, B = np.abs(fwd), np.abs(bwd)
-    r1 = float(F[0])
-    return {"lat_2x_whirl": _ratio(abs(F[1] - B[1]), r1), "lat_2x_major": _ratio(F[1] + B[1], r1),
-            "lat_3x_whirl": _ratio(abs(F[2] - B[2]), r1), "lat_3x_major": _ratio(F[2] + B[2], r1),
-            "lat_1x_backward": _ratio(B[0], r1)}
+    r1 = float(math.hypot(F[0], B[0]))
+    out = {"lat_1x_backward": _ratio(B[0], r1)}
+    for k in (2, 3):
+        on = spec.above(float(k), cfg.order_snr_min)
+        out[f"lat_{k}x_whirl"] = _ratio(abs(F[k - 1] - B[k - 1]), r1) if on else 0.0
+        out[f"lat_{k}x_major"] = _ratio(F[k - 1] + B[k - 1], r1) if on else 0.0
+    return out
 
 
 # --------------------------------------------------------------------------- public API
@@ -404,24 +283,25 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     feats: dict = {"f_rot_hz": f_rot, "fs_hz": fs, "n_rev": float(n_rev), "max_order": hi,
                    "channels": ",".join(names + (["torsional"] if t_status == "ok" else [])),
                    "torsional_status": t_status}
-    feats.update(_lateral_orders(lat, theta, n_rev, hi, E))
+    lat_f, lat_spec = _lateral_orders(lat, theta, n_rev, hi, E, cfg)
+    feats.update(lat_f)
     if z is not None:
-        feats.update(_orbit(y, z, theta))
+        feats.update(_orbit(y, z, theta, lat_spec, cfg))
     # HHT lateral features (normalised channels: the 1X energy per sample is sum |A1|^2 / 2 / n_chan)
     e1x = feats["lat_1x_share"]
-    b = _bursts([hhts[k] for k in names], f_rot, fs, theta, e1x * len(names), cfg)
+    b = bursts([hhts[k] for k in names], f_rot, fs, theta, e1x * len(names), cfg)
     angles = b.pop("burst_angles_deg")
     feats.update(b)
-    feats["if1x_fluct_y"] = _if_fluct(hhts["lateral_y"], f_rot, theta, cfg)
+    feats["if1x_fluct_y"] = if_fluct(hhts["lateral_y"], f_rot, theta, cfg)
     if z is not None:
-        feats["if1x_fluct_z"] = _if_fluct(hhts["lateral_z"], f_rot, theta, cfg)
+        feats["if1x_fluct_z"] = if_fluct(hhts["lateral_z"], f_rot, theta, cfg)
     feats["if1x_fluct"] = float(np.nanmax([feats.get("if1x_fluct_y", math.nan), feats.get("if1x_fluct_z", math.nan)])) \
         if np.isfinite([feats.get("if1x_fluct_y", math.nan), feats.get("if1x_fluct_z", math.nan)]).any() else math.nan
     if t_status == "ok":
         hhts["torsional"] = hht(_normalise(t), fs, **opts)
-        tf, tn = _torsional_orders(t, theta, fs, f_rot, n_rev, hi, E, torsional_hz)
+        tf, tn = _torsional_orders(t, theta, fs, f_rot, n_rev, hi, E, torsional_hz, cfg)
         feats.update(tf)
-        feats.update(_tn_features(hhts["torsional"], fs, f_rot, tn, float(n_rev), cfg))
+        feats.update(tn_features(hhts["torsional"], fs, f_rot, tn, float(n_rev), cfg))
     for k, v in list(feats.items()):
         if isinstance(v, (np.floating, np.integer)):
             feats[k] = float(v)

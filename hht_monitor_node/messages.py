@@ -90,7 +90,7 @@ __all__ = [
     "LEVEL_BYTES", "WINDOW_KEYS", "time_fields", "json_safe", "confidence", "fault_summary",
     "fault_fields", "stale_fault_fields", "pipeline_counts", "window_status", "waiting_status", "stale_status", "stream_status",
     "diagnostic_array", "diagnostics_fields", "waiting_diagnostics_fields", "stale_diagnostics_fields",
-    "hhs_rgb", "hhs_image_fields", "to_ros", "event_text",
+    "to_ros", "event_text", "header_fields",
 ]
 
 
@@ -102,7 +102,8 @@ LEVEL_BYTES = {v: k for k, v in LEVEL_NAMES.items()}
 #: key-values of the rotor-fault status of a window, in this order (then the evidence, then the counts)
 WINDOW_KEYS = ("decision", "window_decision", "mode", "note", "confidence", "score.crack", "score.rub", "fired", "window",
                "first_sample", "last_sample", "window_start_s", "window_end_s", "speed_hz", "sample_rate_hz",
-               "torsional_hz", "processing_ms", "latency_ms", "probe_angles_deg", "rotation", "probe_geometry")
+               "torsional_hz", "processing_ms", "latency_ms", "probe_angles_deg", "rotation", "probe_geometry",
+               "reason", "contact_evidence", "novelty", "baseline_change")
 
 
 
@@ -114,7 +115,7 @@ def time_fields(t_ns: int) -> dict:
     return {"sec": int(sec), "nanosec": int(nsec)}
 
 
-def _header(t_ns: int, frame_id: str = "") -> dict:
+def header_fields(t_ns: int, frame_id: str = "") -> dict:
     return {"stamp": time_fields(t_ns), "frame_id": str(frame_id)}
 
 
@@ -164,7 +165,10 @@ def _faults(result) -> dict:
 
 
 def confidence(result) -> float:
-    """How clearly the window's scores support its decision, in [0, 1] (see the module notes)."""
+    """How clearly the window's scores support its decision, in [0, 1] (see the module notes); 0 for unknown
+    (no class is claimed)."""
+    if result.decision == "unknown":
+        return 0.0
     present = _faults(result)
     c = 1.0
     for f, on in present.items():
@@ -246,6 +250,10 @@ def fault_summary(result, *, counts: Mapping | None = None, hardware_id: str | N
         "orders": getattr(result, "orders", {}),
         "zones": getattr(result, "zones", {}),
         "probes": getattr(result, "probes", {}),
+        "reason": getattr(result, "reason", ""),
+        "contact": list(getattr(result, "contact", ())),
+        "novelty": getattr(result, "novelty", None),
+        "baseline": getattr(result, "baseline", None),
     }
     if latency_s is not None:
         d["latency_ms"] = round(latency_s * 1e3, 3)
@@ -309,10 +317,18 @@ def window_status(result, *, hardware_id: str = "", counts: Mapping | None = Non
     pr = getattr(result, "probes", None) or {}
     pairs += [("probe_angles_deg", pr.get("probe_angles_deg", "n/a")), ("rotation", pr.get("rotation", "n/a")),
               ("probe_geometry", "default (the simulator's frame)" if pr.get("default", True) else "given")]
+    reason = getattr(result, "reason", "")
+    nov = getattr(result, "novelty", None)
+    base = getattr(result, "baseline", None) or {}
+    pairs += [("reason", reason or "none"), ("contact_evidence", "; ".join(getattr(result, "contact", ())) or "none"),
+              ("novelty", "n/a (no novelty model)" if not nov else
+               f"{_fmt(nov['distance'])} (limit {_fmt(nov['limit'])}, nearest {nov['nearest']})"),
+              ("baseline_change", _fmt(base["change"]) if base.get("change") is not None else base.get("state", "off"))]
     pairs += _evidence_pairs(result)
     pairs += list((counts or {}).items())
     msg = (f"{result.decision} (crack {result.scores.get('crack', 0.0):.2f}, rub {result.scores.get('rub', 0.0):.2f}, "
-           f"confidence {conf:.2f}; window {result.index})" + (f"; {note}" if note else ""))
+           f"confidence {conf:.2f}; window {result.index})" + (f"; {note}" if note else "")
+           + (f"; {reason}" if reason else ""))
     return _status(level, msg, hardware_id, _kv(pairs), name=status_name(node_name, FAULT_TASK, hardware_id))
 
 
@@ -366,7 +382,7 @@ def stream_status(recent_events: Iterable = (), *, hardware_id: str = "", counts
 
 def diagnostic_array(statuses: Iterable[Mapping], stamp_ns: int, frame_id: str = "") -> dict:
     """``diagnostic_msgs/DiagnosticArray`` fields holding ``statuses``."""
-    return {"header": _header(stamp_ns, frame_id), "status": [dict(s) for s in statuses]}
+    return {"header": header_fields(stamp_ns, frame_id), "status": [dict(s) for s in statuses]}
 
 
 def diagnostics_fields(result, stamp_ns: int, *, hardware_id: str = "", counts: Mapping | None = None,
@@ -400,59 +416,6 @@ def stale_diagnostics_fields(stamp_ns: int, silent_s: float | None, *, hardware_
                                           node_name=node_name, topic=topic),
                              stream_status((), hardware_id=hardware_id, counts=counts, stale=True,
                                            node_name=node_name)], stamp_ns)
-
-
-# --------------------------------------------------------------------------- /hht_monitor/hhs
-
-_LUTS: dict[str, np.ndarray] = {}
-
-
-def _lut(colormap: str) -> np.ndarray:
-    lut = _LUTS.get(colormap)
-    if lut is None:
-        from matplotlib import colormaps  # the colormap only (no figure, no backend)
-
-        try:
-            cmap = colormaps[colormap]
-        except KeyError:
-            raise ValueError(f"colormap = {colormap!r} is invalid: allowed a matplotlib colormap name "
-                             "such as 'viridis', 'inferno', 'jet'") from None
-        lut = _LUTS[colormap] = np.round(cmap(np.linspace(0.0, 1.0, 256))[:, :3] * 255.0).astype(np.uint8)
-    return lut
-
-
-def hhs_rgb(hhs: np.ndarray, *, colormap: str = "viridis", dynamic_range_db: float = 60.0) -> np.ndarray:
-    """Colour-mapped HHS: ``(n_freq, n_time, 3)`` uint8, top row = highest frequency.
-
-    ``hhs`` is ``[time bin, freq bin]`` (as in WindowResult). Colour = ``colormap`` of
-    ``10 log10(E / E_max)`` from ``-dynamic_range_db`` (bottom of the map) to 0 dB;
-    zero energy is black."""
-    if not (isinstance(dynamic_range_db, (int, float)) and math.isfinite(dynamic_range_db) and dynamic_range_db > 0):
-        raise ValueError(f"dynamic_range_db = {dynamic_range_db!r} is invalid: allowed a finite number > 0")
-    e = np.asarray(hhs, dtype=np.float64)
-    if e.ndim != 2:
-        raise ValueError(f"hhs shape {e.shape} is invalid: allowed a 2-D [time bin, freq bin] array")
-    img = np.ascontiguousarray(e.T[::-1])                 # rows = frequency, high at the top
-    img = np.where(np.isfinite(img) & (img > 0), img, 0.0)
-    peak = float(img.max()) if img.size else 0.0
-    lut = _lut(colormap)
-    out = np.zeros(img.shape + (3,), dtype=np.uint8)
-    if peak > 0:
-        pos = img > 0
-        db = np.full(img.shape, -np.inf)
-        db[pos] = 10.0 * np.log10(img[pos] / peak)
-        x = np.clip((db + dynamic_range_db) / dynamic_range_db, 0.0, 1.0)
-        out[pos] = lut[np.round(x[pos] * 255.0).astype(np.intp)]
-    return out
-
-
-def hhs_image_fields(result, stamp_ns: int, *, frame_id: str = "hht_monitor_hhs", colormap: str = "viridis",
-                     dynamic_range_db: float = 60.0) -> dict:
-    """``sensor_msgs/Image`` fields (rgb8) of the window's HHS (see :func:`hhs_rgb`)."""
-    rgb = hhs_rgb(result.hhs, colormap=colormap, dynamic_range_db=dynamic_range_db)
-    h, w = rgb.shape[:2]
-    return {"header": _header(stamp_ns, frame_id), "height": int(h), "width": int(w), "encoding": "rgb8",
-            "is_bigendian": 0, "step": int(3 * w), "data": rgb.tobytes()}
 
 
 # --------------------------------------------------------------------------- rclpy classes

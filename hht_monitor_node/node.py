@@ -68,6 +68,7 @@ from std_msgs.msg import Float64MultiArray, String
 from hht_monitor_node import messages as M
 from hht_monitor_node import params as P
 from hht_monitor_node.event_hold import EventHold, is_quiet_event, loud
+from hht_monitor_node.hhs_image import hhs_image_fields, hhs_rgb
 from hht_monitor_node.params import ParamSpec, detector_config_from, param_specs, params_yaml  # noqa: F401
 from hht_monitor_node.pipeline import MonitorPipeline
 from hht_monitor_node.zones import limits_from_params, zone_status
@@ -111,7 +112,7 @@ class HhtMonitorNode(Node):
             self.declare_parameter(s.name, s.default, _describe(s))
         p = {n: self.get_parameter(n).value for n in P.SPECS}
         det = detector_config_from({n: p[n] for n in P.DETECTOR})
-        M.hhs_rgb([[1.0]], colormap=p["image_colormap"])          # validates the colormap name
+        hhs_rgb([[1.0]], colormap=p["image_colormap"])          # validates the colormap name
         self.hardware_id = str(p["rotor_id"]) or topics.default_rotor_id(self.get_namespace())
         self.stale_timeout_s = float(p["stale_timeout_s"])
         self.event_hold_s = float(p["event_hold_s"])
@@ -212,7 +213,7 @@ class HhtMonitorNode(Node):
         changes = {q.name: q.value for q in params}
         if "image_colormap" in changes:
             try:
-                M.hhs_rgb([[1.0]], colormap=str(changes["image_colormap"]))
+                hhs_rgb([[1.0]], colormap=str(changes["image_colormap"]))
             except ValueError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
         if P.PROBES & changes.keys():
@@ -327,7 +328,7 @@ class HhtMonitorNode(Node):
                                                         node_name=self.get_name()), r),
                    now_ns)
         if self.publish_image or (self.recorder is not None and self.record_hhs):
-            img = M.to_ros(M.hhs_image_fields(r, stamp_ns, colormap=self.colormap, dynamic_range_db=self.db_range),
+            img = M.to_ros(hhs_image_fields(r, stamp_ns, colormap=self.colormap, dynamic_range_db=self.db_range),
                            Image)
             if self.publish_image:
                 self.pub_hhs.publish(img)

@@ -118,7 +118,13 @@ class OrderSpectrum:
 
     ``power[i]`` is ``|X|^2 / 2 / var`` at ``orders[i]`` (summed over the channels given);
     ``synchronous`` marks the half and whole orders (periodic after one or two revolutions),
-    ``noise`` is the mean power of the other bins (nan when there are none, e.g. two revolutions).
+    ``measured_noise`` is the mean power of the other bins (nan when there are none, e.g. two
+    revolutions). ``floor_min`` is a stated resolution: every ratio to the floor (:meth:`snr`,
+    :meth:`above`) is taken as if white noise of that power per bin were added to the window, the
+    floor ``noise = measured_noise + floor_min`` and the bins' power alike, so that a noise-free
+    window (a simulation, whose floor is round-off, ~1e-30) gives ratios to that resolution instead of
+    1e24 to its round-off, and an empty band a ratio of 1, as in a noisy window. The shares
+    (``power``, :meth:`at`, :meth:`excess`) are the window's own.
     """
 
     orders: np.ndarray
@@ -126,6 +132,8 @@ class OrderSpectrum:
     synchronous: np.ndarray
     noise: float
     n_rev: int
+    measured_noise: float = float("nan")
+    floor_min: float = 0.0
 
     def at(self, order: float) -> float:
         """Power share at one order (0 when that order is not a bin)."""
@@ -138,15 +146,38 @@ class OrderSpectrum:
         return m & self.synchronous if synchronous_only else m
 
     def excess(self, mask: np.ndarray) -> float:
-        """Power share in ``mask`` above the noise floor (>= 0)."""
-        n = self.noise if np.isfinite(self.noise) else 0.0
+        """Power share in ``mask`` above the (measured) noise floor (>= 0)."""
+        n = self.measured_noise if np.isfinite(self.measured_noise) else 0.0
         return float(max(0.0, self.power[mask].sum() - n * int(mask.sum())))
 
-    def snr(self, mask: np.ndarray) -> float:
-        """Mean power in ``mask`` over the noise floor (nan without bins or noise reference)."""
+    def snr(self, mask: np.ndarray, drop: int = 0) -> float:
+        """Mean power in ``mask`` over the noise floor (nan without bins or noise reference); ``drop``: leave
+        out the ``drop`` strongest bins first (a comb of many lines is then told from one or two strong
+        ones, e.g. a harmonic near a resonance)."""
         if not mask.any() or not (np.isfinite(self.noise) and self.noise > 0):
             return float("nan")
-        return float(self.power[mask].mean() / self.noise)
+        p = self.power[mask]
+        if drop > 0:
+            if p.size <= drop:
+                return float("nan")
+            p = np.sort(p)[:p.size - drop]
+        return float((p.mean() + self.floor_min) / self.noise)
+
+    def ring_peak(self, lo: float) -> float:
+        """The strongest bin between the synchronous lines (orders >= ``lo``) over their median (both with the
+        floor's resolution added): white noise gives ~8 (the largest of ~150 exponential powers over their
+        median), a free vibration that each contact rings up and that is not synchronous (a natural
+        frequency between the orders) stands far above; nan without such bins."""
+        m = (~self.synchronous) & (self.orders >= lo - 1e-9)
+        if m.sum() < 8:
+            return float("nan")
+        p = self.power[m] + self.floor_min
+        med = float(np.median(p))
+        return float(p.max() / med) if med > 0 else float("nan")
+
+    def above(self, order: float, factor: float) -> bool:
+        """Whether the power at ``order`` stands above ``factor`` x the noise floor (False without a floor)."""
+        return bool(np.isfinite(self.noise) and self.at(order) + self.floor_min > factor * self.noise)
 
 
 def phasors(theta, n_bins: int, n_rev: int) -> np.ndarray:
@@ -191,10 +222,12 @@ class OrderBasis:
         return (2.0 / c.size) * (self.rows @ c)
 
 
-def order_spectrum(channels, theta, n_rev: int, max_order: float, phasor_rows=None) -> OrderSpectrum:
+def order_spectrum(channels, theta, n_rev: int, max_order: float, phasor_rows=None,
+                   floor_min: float = 0.0) -> OrderSpectrum:
     """The :class:`OrderSpectrum` of one or more channels (their powers summed, shares of their
     summed variance) at the orders ``k / n_rev`` up to ``max_order``; ``phasor_rows``: an
-    :class:`OrderBasis` of ``theta`` (or its :func:`phasors`) if already made."""
+    :class:`OrderBasis` of ``theta`` (or its :func:`phasors`) if already made; ``floor_min``: the lowest
+    noise floor per bin, as a share of the variance (0: the measured floor alone)."""
     chans = [np.asarray(c, dtype=np.float64) for c in (channels if isinstance(channels, (list, tuple))
                                                        else [channels])]
     n_bins = int(np.floor(max_order * n_rev + 1e-9))
@@ -215,8 +248,9 @@ def order_spectrum(channels, theta, n_rev: int, max_order: float, phasor_rows=No
     power = p / var if var > 0 else np.full(orders.size, np.nan)
     sync = np.abs(orders * 2 - np.round(orders * 2)) < 1e-9
     other = ~sync
-    noise = float(np.mean(power[other])) if other.any() else float("nan")
-    return OrderSpectrum(orders=orders, power=power, synchronous=sync, noise=noise, n_rev=int(n_rev))
+    measured = float(np.mean(power[other])) if other.any() else float("nan")
+    return OrderSpectrum(orders=orders, power=power, synchronous=sync, noise=measured + float(floor_min),
+                         n_rev=int(n_rev), measured_noise=measured, floor_min=float(floor_min))
 
 
 def keyphasor_orders(x, angle_deg, orders, n_rev: int) -> np.ndarray:

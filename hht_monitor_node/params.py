@@ -102,11 +102,11 @@ def detector_config_from(values: dict) -> DetectorConfig:
     """A validated :class:`DetectorConfig` from ``detector.*`` parameter values (missing ones: defaults).
     Raises ``ValueError`` naming the field."""
     base = DetectorConfig()
-    feats = {f.name: float(values.get(f"detector.features.{f.name}", getattr(base.features, f.name)))
+    feats = {f.name: type(f.default)(values.get(f"detector.features.{f.name}", getattr(base.features, f.name)))
              for f in fields(FeatureConfig)}
     kw = {f.name: type(f.default)(values.get(f"detector.{f.name}", getattr(base, f.name)))
-          for f in fields(DetectorConfig) if f.name not in ("features", "models")}
-    return DetectorConfig(**kw, features=FeatureConfig(**feats), models=base.models)
+          for f in fields(DetectorConfig) if f.name not in ("features", "models", "novelty")}
+    return DetectorConfig(**kw, features=FeatureConfig(**feats), models=base.models, novelty=base.novelty)
 
 
 def params_yaml() -> str:

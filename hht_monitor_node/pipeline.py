@@ -55,7 +55,6 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter, deque
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -66,6 +65,7 @@ from msgs_util.stream_check import StreamChecker
 from .arrays import arrays_to_chunks
 from .detector import Detector, DetectorConfig, InvalidWindow
 from .features import compute_features
+from .window_result import PipelineEvent, WindowResult
 
 __all__ = ["MonitorPipeline", "WindowResult", "PipelineEvent", "arrays_to_chunks", "run_arrays",
            "DEFAULT_CHANNELS"]
@@ -77,69 +77,6 @@ _ROLES = ("angle", "lateral_y", "lateral_z", "torsional")
 #: roles a stream must carry; the others are used when present
 REQUIRED_ROLES = ("angle", "lateral_y")
 _EPS = 1e-9
-
-
-@dataclass(frozen=True)
-class PipelineEvent:
-    """One anomaly: kind, the first sample index it concerns, a count of samples, a detail text,
-    and the window index it discarded (``window_discarded``) or concerns (else None)."""
-
-    kind: str
-    first_index: int | None
-    count: int
-    detail: str = ""
-    window: int | None = None
-
-    def as_dict(self) -> dict:
-        return {"kind": self.kind, "first_index": self.first_index, "count": self.count,
-                "detail": self.detail, "window": self.window}
-
-
-@dataclass
-class WindowResult:
-    """HHT + detector outcome of one complete, clean window."""
-
-    index: int                    # window index: floor(angle / (360 x revolutions))
-    first_index: int              # sample index of the first and last sample
-    last_index: int
-    t0: float                     # time of the first sample, s
-    fs: float                     # sample rate, Hz
-    f_rot: float                  # shaft speed from the keyphasor, Hz
-    decision: str                 # healthy / crack / rub / crack_rub (after hysteresis)
-    level: str                    # OK / WARN / ERROR
-    window_decision: str          # this window alone
-    scores: dict
-    evidence: dict
-    features: dict
-    hhs: np.ndarray               # Hilbert-Huang energy of lateral_y [time bin, freq bin], m^2 summed per bin
-    hhs_freq_edges_hz: np.ndarray
-    hhs_time_s: np.ndarray        # bin centres, s from the window start
-    processing_s: float
-    events: list = field(default_factory=list)   # PipelineEvents since the previous result
-    orders: dict = field(default_factory=dict)   # tracked orders: {channel: {"1X": {amplitude, phase_deg}, ...}}
-    zones: dict = field(default_factory=dict)    # shaft-vibration zone of the window (zones.assess)
-    mode: str = "full"            # channels that decided (detector.MODES)
-    note: str = ""                # e.g. "torsional channel absent: lateral rules only"
-    probes: dict = field(default_factory=lambda: ProbeGeometry().as_dict())   # the probe geometry used
-
-    @property
-    def n(self) -> int:
-        return self.last_index - self.first_index + 1
-
-    def as_dict(self, with_hhs: bool = False) -> dict:
-        d = {"index": self.index, "first_index": self.first_index, "last_index": self.last_index,
-             "t0": self.t0, "fs": self.fs, "f_rot": self.f_rot, "decision": self.decision, "level": self.level,
-             "window_decision": self.window_decision, "mode": self.mode, "note": self.note,
-             "scores": {k: round(v, 4) for k, v in self.scores.items()},
-             "fired": [f"{f}:{e['feature']}" for f in self.evidence for e in self.evidence[f] if e["fired"]],
-             "evidence": self.evidence, "features": self.features, "processing_s": self.processing_s,
-             "hhs_shape": list(self.hhs.shape), "events": [e.as_dict() for e in self.events],
-             "orders": self.orders, "zones": self.zones, "probes": self.probes}
-        if with_hhs:
-            d["hhs"] = self.hhs.tolist()
-            d["hhs_freq_edges_hz"] = self.hhs_freq_edges_hz.tolist()
-            d["hhs_time_s"] = self.hhs_time_s.tolist()
-        return d
 
 
 class _Window:
@@ -467,7 +404,8 @@ class MonitorPipeline:
                                 scores=d.scores, evidence=d.evidence, features=feats, hhs=hs.energy * var_y,
                                 hhs_freq_edges_hz=hs.freq_edges_hz, hhs_time_s=hs.time_s,
                                 processing_s=time.perf_counter() - t_start, events=events, orders=orders,
-                                zones=zones, mode=d.mode, note=d.note, probes=probes.as_dict()))
+                                zones=zones, mode=d.mode, note=d.note, probes=probes.as_dict(), reason=d.reason,
+                                contact=d.contact, novelty=d.novelty, baseline=d.baseline))
 
     def _orders_and_zones(self, angle: np.ndarray, col: dict, f_rot: float, probes) -> tuple[dict, dict]:
         """Tracked orders of the window (orders.window_orders: 1/2X .. 3X on the keyphasor angle, the features'

@@ -16,6 +16,7 @@ from hht_monitor_node.offline import OfflineRun, Output
 from msgs_util.mcap_write import McapRecorder, qos_profile_yaml
 from msgs_util.topics import FAULT_QOS
 
+from .hhs_image import hhs_image_fields
 from .messages import (
     DIAGNOSTIC_ARRAY_TYPE,
     IMAGE_TYPE,
@@ -45,7 +46,7 @@ def output_messages(out: Output, *, hhs: bool = True, hardware_id: str = "rotor"
                  M.diagnostics_fields(r, ns, hardware_id=hardware_id, counts=out.counts,
                                       recent_events=out.recent_events, latency_s=None))]
         if hhs:
-            msgs.append((M.HHS_TOPIC, M.IMAGE_TYPE, M.hhs_image_fields(r, ns, colormap=colormap,
+            msgs.append((M.HHS_TOPIC, M.IMAGE_TYPE, hhs_image_fields(r, ns, colormap=colormap,
                                                                        dynamic_range_db=dynamic_range_db)))
         return msgs
     if out.last is None:

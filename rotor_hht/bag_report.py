@@ -23,6 +23,7 @@ import json
 import math
 from pathlib import Path
 
+from hht_monitor_node.detector import DECISIONS
 from msgs_util.bag_info import bag_info, format_info
 from msgs_util.mcap_read import ScanInfo, read_messages
 from msgs_util.mcap_write import McapError
@@ -40,7 +41,8 @@ __all__ = ["bag_report", "format_info", "recorded_decisions", "decisions_figure"
            "FAULT_TOPIC", "DIAGNOSTICS_TOPIC", "STATUS_NAME", "CLASSES"]
 
 STATUS_NAME = FAULT_STATUS
-CLASSES = ("healthy", "crack", "rub", "crack_rub")
+#: every decision a window can get (the four classes and unknown)
+CLASSES = DECISIONS
 _LEVEL_NAMES = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 
 
@@ -157,7 +159,8 @@ def decisions_figure(decisions: list[dict], out, *, title: str = "", source: str
     fig = Figure(figsize=(10, 6.4 if has_scores else 3.6), layout="constrained")
     axs = fig.subplots(2 if has_scores else 1, 1, sharex=True, squeeze=False)[:, 0]
     ax = axs[0]
-    colours = {"healthy": "tab:green", "crack": "tab:orange", "rub": "tab:blue", "crack_rub": "tab:red"}
+    colours = {"healthy": "tab:green", "crack": "tab:orange", "rub": "tab:blue", "crack_rub": "tab:red",
+               "unknown": "tab:purple"}
     if decisions:
         ax.step(t, y, where="post", color="0.6", lw=0.8)
         for cls in CLASSES:
@@ -165,7 +168,7 @@ def decisions_figure(decisions: list[dict], out, *, title: str = "", source: str
             if sel:
                 ax.scatter([s[0] for s in sel], [s[1] for s in sel], color=colours[cls], s=28, zorder=3,
                            label=f"{cls} ({len(sel)})")
-        ax.legend(fontsize=8, loc="upper left", ncol=4)
+        ax.legend(fontsize=8, loc="upper left", ncol=5)
     else:
         ax.text(0.5, 0.5, "no decisions", ha="center", va="center", transform=ax.transAxes)
     ax.set_yticks(range(len(CLASSES)), CLASSES)

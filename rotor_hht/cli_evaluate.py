@@ -179,7 +179,7 @@ def _cmd_tune(args) -> int:
     if args.write:
         write_score_model(models, info, args.write)
     if args.json:
-        print(json.dumps(info, indent=1))
+        print(json.dumps({k: v for k, v in info.items() if k != "novelty"}, indent=1))
     else:
         for mode, m in info["modes"].items():
             acc = ", ".join(f"{k} dB {100 * v:.1f} %" for k, v in m["training_balanced_accuracy"].items())

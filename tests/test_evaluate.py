@@ -72,11 +72,12 @@ def test_noise_has_the_requested_snr():
 
 
 def test_metrics_known_answers():
-    truth = ["healthy", "healthy", "crack", "rub", "crack_rub", "crack_rub"]
-    pred = ["healthy", "crack", "crack", "rub", None, "rub"]
+    truth = ["healthy", "healthy", "crack", "rub", "crack_rub", "crack_rub", "rub"]
+    pred = ["healthy", "crack", "crack", "rub", None, "rub", "unknown"]
     cm = confusion_matrix(truth, pred)
-    assert cm.shape == (4, 5) and cm.sum() == 6 and cm[0, 1] == 1 and cm[3, 4] == 1 and cm[3, 2] == 1
-    assert balanced_accuracy(cm) == pytest.approx((0.5 + 1 + 1 + 0) / 4)
+    assert cm.shape == (4, 6) and cm.sum() == 7 and cm[0, 1] == 1 and cm[3, 5] == 1 and cm[3, 2] == 1
+    assert cm[2, 4] == 1                                              # an honest unknown is counted apart
+    assert balanced_accuracy(cm) == pytest.approx((0.5 + 1 + 0.5 + 0) / 4)
     assert recall(cm)["crack_rub"] == 0.0
     fpr, tpr, thr = roc_curve([1, 1, 0, 0], [0.9, 0.8, 0.3, 0.1])
     assert auc(fpr, tpr) == 1.0 and fpr[0] == 0.0 and tpr[-1] == 1.0

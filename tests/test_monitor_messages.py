@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from hht_monitor_node import hhs_image as H
 from hht_monitor_node import messages as M
 from hht_monitor_node.event_hold import is_quiet_event
 from hht_monitor_node.pipeline import MonitorPipeline, PipelineEvent, WindowResult
@@ -171,27 +172,27 @@ def test_hhs_rgb_orientation_and_scale():
     e[5, 0] = 1.0            # lowest frequency bin, early: bottom-left
     e[170, 99] = 1e-3        # highest bin, late, 30 dB down: top-right
     e[90, 50] = 1e-9         # 90 dB down: below the range, the colormap's bottom colour
-    rgb = M.hhs_rgb(e, colormap="viridis", dynamic_range_db=60.0)
+    rgb = H.hhs_rgb(e, colormap="viridis", dynamic_range_db=60.0)
     assert rgb.shape == (100, 180, 3) and rgb.dtype == np.uint8
-    lut = M._lut("viridis")
+    lut = H._lut("viridis")
     assert (rgb[99, 5] == lut[255]).all()
     assert (rgb[0, 170] == lut[128]).all()
     assert (rgb[49, 90] == lut[0]).all()
     mask = np.ones((100, 180), bool)
     mask[99, 5] = mask[0, 170] = mask[49, 90] = False
     assert not rgb[mask].any(), "zero energy is black"
-    assert not M.hhs_rgb(np.zeros((4, 3))).any()
+    assert not H.hhs_rgb(np.zeros((4, 3))).any()
     with pytest.raises(ValueError, match="colormap"):
-        M.hhs_rgb(e, colormap="no_such_map")
+        H.hhs_rgb(e, colormap="no_such_map")
     with pytest.raises(ValueError, match="dynamic_range_db"):
-        M.hhs_rgb(e, dynamic_range_db=0)
+        H.hhs_rgb(e, dynamic_range_db=0)
     with pytest.raises(ValueError, match="2-D"):
-        M.hhs_rgb(np.zeros(5))
+        H.hhs_rgb(np.zeros(5))
 
 
 def test_hhs_image_fields(piped):
     r, _ = piped
-    im = M.hhs_image_fields(r, 42, colormap="inferno")
+    im = H.hhs_image_fields(r, 42, colormap="inferno")
     assert im["encoding"] == "rgb8" and (im["height"], im["width"]) == (100, 180)
     assert im["step"] == 540 and len(im["data"]) == 540 * 100 and isinstance(im["data"], bytes)
     assert im["header"]["stamp"] == {"sec": 0, "nanosec": 42} and im["is_bigendian"] == 0
@@ -210,7 +211,7 @@ def test_fields_write_to_mcap_and_read_back_with_rosbags(piped, tmp_path):
     path = tmp_path / "results.mcap"
     diag = M.diagnostics_fields(r, 10**18, hardware_id="rig", counts=M.pipeline_counts(pipe))
     fault = M.fault_fields(r)
-    image = M.hhs_image_fields(r, 10**18)
+    image = H.hhs_image_fields(r, 10**18)
     with McapRecorder(path) as rec:
         rec.add(M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, diag, 10**18)
         rec.add(M.FAULT_TOPIC, M.STRING_TYPE, fault, 10**18 + 1)
@@ -239,7 +240,7 @@ def test_to_ros_fills_generated_classes(piped):
     assert d.header.stamp.sec == 3 and d.header.stamp.nanosec == 5
     assert d.status[0].level == bytes([M.LEVEL_BYTES[r.level]]) and d.status[0].name == "hht_monitor_node: rig fault"
     assert isinstance(d.status[0].values[0], msg_pkg.KeyValue) and d.status[0].values[0].key == "decision"
-    im = M.to_ros(M.hhs_image_fields(r, 0), sensor.Image)
+    im = M.to_ros(H.hhs_image_fields(r, 0), sensor.Image)
     assert im.width == 180 and len(im.data) == 54000 and im.encoding == "rgb8"
     s = M.to_ros(M.fault_fields(r), std.String)
     assert json.loads(s.data)["fault"] == r.decision
@@ -281,7 +282,7 @@ def test_lateral_only_status_carries_the_note():
     assert r.mode == "lateral" and r.note == note
     st = M.window_status(r, hardware_id="r1")
     assert st["name"] == "hht_monitor_node: r1 fault"
-    assert st["message"].endswith(note)
+    assert note in st["message"]
     v = _values(st)
     assert v["mode"] == "lateral" and v["note"] == note
     assert v["torsional_hz"].startswith("n/a")

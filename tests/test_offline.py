@@ -178,6 +178,7 @@ def test_truncated_recording(tmp_path, crack_rub, reference, capsys):
 
 def test_results_mcap_has_the_live_topics(tmp_path, recording, reference):
     from hht_monitor_node import messages as M
+    from hht_monitor_node.hhs_image import hhs_rgb
     rep = analyze_mcap(recording, tmp_path, figures=False, summary=False)
     rp = results_path(recording, tmp_path)
     assert rep["results_mcap"] == str(rp) and rp.name == "crack_rub.results.mcap"
@@ -205,7 +206,7 @@ def test_results_mcap_has_the_live_topics(tmp_path, recording, reference):
     assert diags[0].msg.status[1].name == STREAM_STATUS_NAME and diags[0].msg.status[1].level == 0
     img = [m.msg for m in msgs if m.topic == HHS_TOPIC][0]
     assert (img.height, img.width, img.encoding, img.step) == (100, 180, "rgb8", 540)
-    assert bytes(img.data) == M.hhs_rgb(ref[0].hhs).tobytes()
+    assert bytes(img.data) == hhs_rgb(ref[0].hhs).tobytes()
     # the log times are those of the completing vibration messages
     assert [m.log_time_ns for m in msgs if m.topic == FAULT_TOPIC] == run.log_times
     # and the independent reader agrees

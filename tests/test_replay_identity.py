@@ -54,7 +54,7 @@ def test_live_decisions_equal_offline_per_window(replay):
 
 def test_live_diagnostics_and_images_equal_offline(replay):
     _, rec = replay
-    from hht_monitor_node import messages as M
+    from hht_monitor_node import hhs_image as M
     offline = run_mcap(BAG)
     by_window = {}
     for m in read_messages(rec, DIAGNOSTICS_TOPIC):

@@ -1,11 +1,12 @@
 """Scores of a labelled evaluation: confusion matrix, balanced accuracy, recall, ROC and AUC.
 
-    cm = confusion_matrix(truth, predicted)          # rows: truth (CLASSES), columns: CLASSES + "none"
+    cm = confusion_matrix(truth, predicted)          # rows: truth (CLASSES), columns: CLASSES + unknown + none
     balanced_accuracy(cm)                            # mean recall over the classes present
     fpr, tpr, thr = roc_curve(labels, scores); auc(fpr, tpr)
 
-A window without a decision (``predicted`` None) counts in the column ``none``: it is
-wrong for every class, so it lowers the recall of its true class.
+A window without a decision (``predicted`` None) counts in the column ``none``, one the monitor
+calls ``unknown`` in the column ``unknown``: either is wrong for every class, so it lowers the
+recall of its true class (an honest "unknown" costs accuracy; it is reported apart).
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ __all__ = ["CLASSES", "COLUMNS", "confusion_matrix", "balanced_accuracy", "recal
            "wilson_interval"]
 
 CLASSES = ("healthy", "crack", "rub", "crack_rub")
-COLUMNS = CLASSES + ("none",)
+COLUMNS = CLASSES + ("unknown", "none")
 
 
 def confusion_matrix(truth, predicted) -> np.ndarray:

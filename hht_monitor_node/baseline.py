@@ -1,0 +1,90 @@
+"""Per-machine baseline: the first N windows of a machine (or a stored baseline), and how far each later window
+has moved from it.
+
+    b = Baseline(n_windows=8)              # learns from the first 8 decided windows
+    r = b.update(z, names, mode)           # {"state": "learning 3/8" | "ready" | "off", "change": ..., ...}
+    b.as_dict() / Baseline.from_dict(d)    # store it, start a later run from it
+
+Plants judge a machine against itself as much as against a class: a rotor whose 2X doubles is
+worth a look whatever the class says. The baseline is the mean ``m_i`` and standard deviation
+``s_i`` of each standardised feature ``z_i`` (the novelty model's, :mod:`.novelty`) over the
+first ``n_windows`` windows that got a decision; each later window's **change** is the RMS of
+``(z_i - m_i) / max(s_i, SIGMA_MIN)`` over the features, ``largest`` the feature that moved most
+(with its signed change). SIGMA_MIN (0.25, a quarter of the spread of the tuning windows) keeps a
+feature that was constant in the baseline from turning rounding into a large change. About 1 is
+the baseline's own scatter; the indicator is reported next to the decision, it does not make one.
+A baseline holds one channel mode; a window of another mode reports no change (and says why).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from msgs_util.errors import fail
+
+__all__ = ["SIGMA_MIN", "Baseline"]
+
+SIGMA_MIN = 0.25
+
+
+class Baseline:
+    """The baseline of one machine (see the module notes)."""
+
+    def __init__(self, n_windows: int = 8):
+        if isinstance(n_windows, bool) or not isinstance(n_windows, int) or n_windows < 0:
+            fail("baseline_windows", n_windows, "an integer >= 0 (0: no baseline)")
+        self.n_windows = n_windows
+        self.names: tuple = ()
+        self.mode = ""
+        self._rows: list = []
+        self.mean: np.ndarray | None = None
+        self.std: np.ndarray | None = None
+
+    @property
+    def ready(self) -> bool:
+        return self.mean is not None
+
+    def update(self, z, names, mode: str) -> dict:
+        """Add a decided window's standardised features (while learning) or measure its change."""
+        if self.n_windows == 0 and not self.ready:
+            return {"state": "off"}
+        z = np.asarray(z, dtype=float)
+        if not self.ready:
+            if self._rows and (tuple(names) != self.names or mode != self.mode):
+                return {"state": f"learning {len(self._rows)}/{self.n_windows}",
+                        "note": f"window of mode {mode!r} not taken: the baseline is of mode {self.mode!r}"}
+            self.names, self.mode = tuple(names), mode
+            self._rows.append(z)
+            if len(self._rows) >= self.n_windows:
+                a = np.array(self._rows)
+                self.mean, self.std = a.mean(axis=0), a.std(axis=0)
+                self._rows = []
+                return {"state": "ready", "windows": self.n_windows}
+            return {"state": f"learning {len(self._rows)}/{self.n_windows}"}
+        if tuple(names) != self.names or mode != self.mode:
+            return {"state": "ready", "change": None,
+                    "note": f"window of mode {mode!r}: the baseline is of mode {self.mode!r}"}
+        d = (z - self.mean) / np.maximum(self.std, SIGMA_MIN)
+        i = int(np.argmax(np.abs(d)))
+        return {"state": "ready", "change": round(float(math.sqrt(float(np.mean(d * d)))), 3),
+                "largest": self.names[i], "largest_change": round(float(d[i]), 2)}
+
+    def as_dict(self) -> dict:
+        if not self.ready:
+            fail("baseline", f"learning ({len(self._rows)} of {self.n_windows} windows)",
+                 "a baseline that is ready (all its windows seen) to be stored")
+        return {"mode": self.mode, "features": list(self.names), "windows": self.n_windows,
+                "mean": [round(float(x), 6) for x in self.mean], "std": [round(float(x), 6) for x in self.std]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Baseline":
+        """A ready baseline from :meth:`as_dict`'s form (one error naming what is wrong)."""
+        if not isinstance(data, dict) or not {"mode", "features", "mean", "std"} <= set(data):
+            fail("baseline", type(data).__name__, "a mapping with mode, features, mean and std (a stored baseline)")
+        names, mean, std = tuple(data["features"]), np.asarray(data["mean"], float), np.asarray(data["std"], float)
+        if not (len(names) == mean.size == std.size) or not (np.all(np.isfinite(mean)) and np.all(std >= 0)):
+            fail("baseline.mean/std", (mean.size, std.size), f"{len(names)} finite numbers each, std >= 0")
+        b = cls(int(data.get("windows", 0)) or 1)
+        b.names, b.mode, b.mean, b.std = names, str(data["mode"]), mean, std
+        return b
