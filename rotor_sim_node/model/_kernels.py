@@ -31,7 +31,8 @@ entry point keeps its old code when only a module it inlines from is edited (``r
 after such an edit.
 
 Local forces (:func:`local_forces`) are the plug-in point for everything that is not the linear
-rotor: the unbalance, the rub (``rub.rub_force``) and the breathing crack (``_crack_force``). They
+rotor: the unbalance, the harmonic loads of the bow and the misalignment (``harmonic_loads``), the rub
+(``rub.rub_force``) and the breathing crack (``_crack_force``). They
 act on a small set of *local coordinates* ``[disc v, disc w, crack element deformations 0..5, disc
 thx]`` (``newmark.LocalForces``), so a fault acts on the reduced model exactly where it acts on the
 full one, at constant and at variable speed. Their state travels as one :data:`Forces` tuple: a new
@@ -43,6 +44,7 @@ import math
 from collections import namedtuple
 
 from numba import njit
+from numba.extending import overload
 
 from ._band_kernels import BAND, band_lu, band_solve  # noqa: F401  (the full-order steps use them)
 from ._crack_force import crack_force
@@ -64,8 +66,10 @@ NEWMARK = record_dtype(a0="f8", a1="f8", a2="f8", a3="f8", a4="f8", a5="f8", gam
 #: The local forces' state: ``ub`` (UNBALANCE), ``rub`` (rub.RUB), ``crack_on`` and ``crack``
 #: (_crack_force.CrackState), the local coordinates ``ql``, velocities ``vl`` and forces ``fl``,
 #: ``diag`` (DIAG), ``rub_out`` (5, scratch of rub_force). The records as 1-element arrays
-#: (_records.record_array): ``lf.ub[0].omega``.
-Forces = namedtuple("Forces", "ub rub crack_on crack ql vl fl diag rub_out")
+#: (_records.record_array): ``lf.ub[0].omega``; the harmonic loads (bow, misalignment: harmonic_loads)
+#: ``harm``, one row [coordinate, order k, a, b] each: fl[coordinate] = a cos(k theta) + b sin(k theta)
+#: (2-D; none: a 1-D empty array, see harmonic_into).
+Forces = namedtuple("Forces", "ub rub crack_on crack ql vl fl diag rub_out harm")
 
 
 class Compiled:
@@ -110,6 +114,32 @@ def tangential_unbalance(c, s, ub, fl):
     fl[1] -= ub.me * ub.accel * cph
 
 
+def harmonic_into(c, s, harm, fl):
+    """Set the harmonic loads' forces: per row [j, k, a, b] of harm, fl[j] = a cos(k theta) + b sin(k theta)
+    (cos, sin of k theta by the exact rotation recurrence from c, s = cos theta, sin theta).
+
+    Chosen by harm's type when compiled: a 2-D array holds the loads; without any (the default) harm is
+    a 1-D empty array and this is a no-op that the compiler removes, so the kernels without bow or
+    misalignment are the code they were before the option existed (speed and bits)."""
+
+
+@overload(harmonic_into, jit_options={"cache": True, "error_model": "numpy"})
+def _harmonic_into(c, s, harm, fl):
+    if harm.ndim == 1:
+        def none(c, s, harm, fl):
+            return None
+        return none
+
+    def impl(c, s, harm, fl):
+        for i in range(harm.shape[0]):
+            ck = c
+            sk = s
+            for _ in range(int(harm[i, 1]) - 1):
+                ck, sk = ck * c - sk * s, sk * c + ck * s
+            fl[int(harm[i, 0])] = harm[i, 2] * ck + harm[i, 3] * sk
+    return impl
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def rub_into(ql, vl, omega, rub, out, fl, diag):
     """Add the rub force (rub.rub_force) on disc v, w, thx into fl; True in contact."""
@@ -127,9 +157,11 @@ def local_forces(c, s, lf):
     """Generalised forces lf.fl on the local coordinates at shaft angle theta (c = cos theta, s = sin theta).
 
     Local coordinates lf.ql: [disc v, disc w], with a crack the six deformations delta = T^T q_e of
-    the cracked element (model-formulas §1.5), and last disc thx; lf.vl: their velocities (the
+    the cracked element (model-formulas §1.5), the harmonic loads' coordinates (bow, misalignment;
+    their rows of Lambda are the load patterns) and last disc thx; lf.vl: their velocities (the
     first two are read). The unbalance (radial, then the tangential part while its accel != 0),
-    the rub if enabled, the crack if lf.crack_on; physical nodal forces are Lambda^T fl.
+    the rub if enabled, the crack if lf.crack_on, the harmonic loads if any; physical nodal forces
+    are Lambda^T fl.
     Writes lf.diag. Returns True when the rotor touches the stator.
     """
     fl = lf.fl
@@ -144,6 +176,7 @@ def local_forces(c, s, lf):
         diag.open_fraction = crack_force(c, s, lf.ql, fl, lf.crack)
     if ub.accel != 0.0:
         tangential_unbalance(c, s, ub, fl)
+    harmonic_into(c, s, lf.harm, fl)
     return contact
 
 

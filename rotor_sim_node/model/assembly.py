@@ -7,7 +7,8 @@ equation of motion on the free DOFs is
 
 with C the Rayleigh or modal damping (:func:`damping_matrix`, config.Damping),
 F_g the gravity load (y up, so weight is along -y) and F_u the unbalance at the
-disc (model-formulas §3, "Unbalance").
+disc (model-formulas §3, "Unbalance"). Supports: rigid pinned bearings (v = w = 0 at both
+ends) or, with ``bearings.model: flexible``, springs and dampers there (:func:`_bearing_terms`).
 """
 from __future__ import annotations
 
@@ -77,13 +78,31 @@ class RotorSystem:
 
 def _constrained(cfg: RotorConfig) -> set[int]:
     last = cfg.shaft.n_elements
-    fixed = {dof(0, V), dof(0, W), dof(last, V), dof(last, W)}
+    flexible = cfg.bearings.model == "flexible"
+    fixed = set() if flexible else {dof(0, V), dof(0, W), dof(last, V), dof(last, W)}
     for comp, where in ((U, cfg.bearings.axial), (TX, cfg.bearings.torsional)):
+        if flexible and comp == U:
+            continue                      # held by the thrust spring k_xx (_bearing_terms)
         if where in ("drive", "both"):
             fixed.add(dof(0, comp))
         if where == "both":
             fixed.add(dof(last, comp))
     return fixed
+
+
+def _bearing_terms(cfg: RotorConfig) -> list[tuple[int, float, float]]:
+    """(global DOF, stiffness, damping) the flexible bearings add (config.Bearings): k_yy, c_yy on v and
+    k_zz, c_zz on w of both end nodes, k_xx on u where bearings.axial holds it. Empty when rigid."""
+    b = cfg.bearings
+    if b.model != "flexible":
+        return []
+    last = cfg.shaft.n_elements
+    out = []
+    for node in (0, last):
+        out += [(dof(node, V), b.k_yy_n_m, b.c_yy_n_s_m), (dof(node, W), b.k_zz_n_m, b.c_zz_n_s_m)]
+    for node in ((0, last) if b.axial == "both" else (0,) if b.axial == "drive" else ()):
+        out.append((dof(node, U), b.k_xx_n_m, 0.0))
+    return out
 
 
 def assemble(cfg: RotorConfig) -> RotorSystem:
@@ -123,8 +142,22 @@ def assemble(cfg: RotorConfig) -> RotorSystem:
     free = np.array([i for i in range(nd) if i not in fixed])
     ix = np.ix_(free, free)
     Mf, Kf, Gf = M[ix], K[ix], Gt[ix]
-    return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=damping_matrix(cfg, Mf, Kf, free), F_gravity=F[free],
-                       free=free, K_element=Ke, element_length=L)
+    bearings = _bearing_terms(cfg)
+    if not bearings:
+        return RotorSystem(cfg=cfg, M=Mf, K=Kf, Gt=Gf, C=damping_matrix(cfg, Mf, Kf, free), F_gravity=F[free],
+                           free=free, K_element=Ke, element_length=L)
+    # flexible bearings: springs and dampers on the end nodes' DOFs. The structural damping (Rayleigh)
+    # is the shaft's, from its own K; modal damping takes the modes of the supported rotor; the
+    # bearings' dampers add to either (on v, w, u only: no two motion families are coupled)
+    Kb = np.zeros(nd)
+    Cb = np.zeros(nd)
+    for g, k, c in bearings:
+        Kb[g] += k
+        Cb[g] += c
+    Ksup = Kf + np.diag(Kb[free])
+    C = damping_matrix(cfg, Mf, Ksup if cfg.damping.form == "modal" else Kf, free) + np.diag(Cb[free])
+    return RotorSystem(cfg=cfg, M=Mf, K=Ksup, Gt=Gf, C=C, F_gravity=F[free], free=free, K_element=Ke,
+                       element_length=L)
 
 
 def damping_matrix(cfg: RotorConfig, M: np.ndarray, K: np.ndarray, free: np.ndarray) -> np.ndarray:

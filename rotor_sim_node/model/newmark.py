@@ -26,6 +26,7 @@ from ._reduced_kernels import Reduced, run_reduced
 from .assembly import TX, RotorSystem, V, W, assemble
 from .config import RotorConfig
 from .divergence import ROTATION_LIMIT_RAD, displacement_limit, dof_limits, limit_text, worst_dof
+from .harmonic_loads import harmonic_loads, steady_response
 from .modal_blocks import coordinate_blocks, dof_blocks, state_modes
 from .rub import rub_params
 
@@ -45,7 +46,8 @@ class LocalForces:
 
     Local coordinates y = Lambda q: [disc v, disc w], with a crack the six
     deformations delta = T^T q_e of the cracked element (node 1 minus node 2 with
-    the l theta arms, model-formulas §1.5), and last the disc thx. The forces conjugate to y act on the
+    the l theta arms, model-formulas §1.5), one per harmonic load (bow, misalignment;
+    ``harmonic_loads``: its pattern p as the row, from index ``h0``), and last the disc thx. The forces conjugate to y act on the
     free DOFs as Lambda^T f. ``lrp, lci, lval`` hold Lambda in CSR form.
     """
 
@@ -64,6 +66,9 @@ class LocalForces:
                 if i == 2:
                     terms.append((e[10], -L))      # delta_w = w1 - w2 - l thy2
                 rows.append([(int(j), c) for j, c in terms if j >= 0])
+        self.h0 = len(rows)                         # the harmonic loads' coordinates (bow, misalignment)
+        self.loads = harmonic_loads(sys_)
+        rows += [ld.terms for ld in self.loads]
         rows.append([(sys_.index(d, TX), 1.0)])     # disc thx last: read by no force, only output
         self.n = len(rows)
         self.lrp = np.cumsum([0] + [len(r) for r in rows]).astype(np.int64)
@@ -90,8 +95,11 @@ class LocalForces:
         self.vl = np.zeros(self.n)
         self.fl = np.zeros(self.n)
         self.diag = new_record(kr.DIAG)
+        # the harmonic loads' rows [coordinate, order, a, b]; none: 1-D, a no-op (_kernels.harmonic_into)
+        self.harm = np.array([[self.h0 + i, ld.order, ld.a, ld.b] for i, ld in enumerate(self.loads)],
+                             dtype=np.float64) if self.loads else np.zeros(0)
         self.kernel_args = kr.Forces(record_array(self.unbalance), record_array(self.rub), self.crack_on, self.crack,
-                                     self.ql, self.vl, self.fl, record_array(self.diag), np.zeros(5))
+                                     self.ql, self.vl, self.fl, record_array(self.diag), np.zeros(5), self.harm)
 
     def copy_crack_state(self, other: "LocalForces") -> None:
         """Carry the crack's open cells and stiffness over from another instance (run-time rebuilds)."""
@@ -108,7 +116,7 @@ class LocalForces:
         """(first, end) of the local coordinates and the number of disc velocities the active forces read."""
         rub = bool(self.rub.enabled)
         if self.crack_on:
-            return (0 if rub else 2), self.n - 1, (2 if rub else 0)
+            return (0 if rub else 2), self.h0, (2 if rub else 0)
         return (0, 2, 2) if rub else (0, 0, 0)
 
     def evaluate(self, t: float, ql: np.ndarray, vl: np.ndarray) -> np.ndarray:
@@ -174,6 +182,10 @@ class _Base:
         X = _steady_unbalance(self.sys, self.lf, self.w) if initial == "steady" else np.zeros(self.sys.n, complex)
         self.q0 = self.q_static + X.real
         self.v0 = (1j * self.w * X).real
+        if initial == "steady" and self.lf.loads:
+            dq, dv = steady_response(self.sys, self.lf.loads, self.w)
+            self.q0 += dq
+            self.v0 += dv
 
     def _check(self, bad: int, out: np.ndarray, t_start: float, what: str | None = None):
         if bad >= 0:

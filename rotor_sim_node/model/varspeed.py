@@ -35,6 +35,7 @@ from ._records import new_record, record_array
 from .assembly import TX, assemble
 from .config import ConfigError, RotorConfig
 from .divergence import displacement_limit, dof_limits, worst_dof
+from .harmonic_loads import steady_response
 from .newmark import OUT_CHANNELS, LocalForces, SimulationDiverged, newmark_constants
 from .simulate import Result, advance_blocks
 from .speed_profile import parse_profile, profile_eval_py
@@ -163,6 +164,10 @@ class VariableSpeedIntegrator:
             e = np.exp(1j * th)
             q0 = q0 + (X * e).real
             v0 = (1j * w * X * e).real
+            if self.lf.loads:                 # bow, misalignment (harmonic_loads)
+                dq, dv = steady_response(s, self.lf.loads, w, th)
+                q0 += dq
+                v0 += dv
         self.q = q0[self.perm].copy()
         self.v = v0[self.perm].copy()
         self.a = np.zeros(n)
