@@ -21,6 +21,12 @@
     bearings:
       axial: drive
       torsional: drive
+      model: rigid
+      k_yy_n_m: 100000000.0
+      k_zz_n_m: 100000000.0
+      c_yy_n_s_m: 0.0
+      c_zz_n_s_m: 0.0
+      k_xx_n_m: 1000000000.0
     damping:
       ratio: 0.033
       torsional_ratio: 0.02
@@ -51,6 +57,16 @@
       offset_y_m: 7.52e-07
       offset_z_m: 0.0
       contact_damping_n_s_m: 0.0
+    misalignment:
+      parallel_m: 0.0
+      angular_rad: 0.0
+      direction_deg: 0.0
+      radial_stiffness_n_m: 1000000.0
+      axial_stiffness_n_m: 1000000.0
+      coupling_radius_m: 0.03
+    bow:
+      amplitude_m: 0.0
+      phase_deg: 0.0
     integration:
       gamma: 0.5
       beta: 0.25

@@ -57,7 +57,8 @@ def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int
     from .features import window_features
     from .pipeline import run_arrays
     out = {}
-    keys = ("index", "decision", "level", "window_decision", "mode", "note", "scores", "fired")
+    keys = ("index", "decision", "level", "window_decision", "mode", "note", "scores", "fired", "reason", "contact",
+            "novelty", "baseline")
     if "shaft_angle_deg" in arrays:
         results, pipe = run_arrays(arrays, fs, revolutions=revolutions, torsional_hz=torsional_hz,
                                    detector_config=detector_config, probes=probes)
@@ -86,7 +87,7 @@ def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int
         except ValueError as exc:
             out[w * win] = {"index": w, "decision": None, "reason": f"error ({exc})"}
             continue
-        out[w * win] = {"index": w, **{k: d[k] for k in keys if k != "index"}}
+        out[w * win] = {"index": w, **{k: d.get(k) for k in keys if k != "index"}}
     return out
 
 

@@ -212,7 +212,7 @@ class DetectorConfig:
                                            "natural frequency (tors_comb_snr) at least this x the noise floor (noise "
                                            "alone: 0.90 +- 0.16, at most 1.50 in 400 windows)", lo=1.0, hi=1e6)
     contact_ring_peak: float = tunable(15.0, "contact evidence: a free vibration between the synchronous lines "
-                                       "(lat_ring_peak, tors_ring_peak: a natural frequency each contact rings up) at "
+                                       "(lat_ring_peak: a lateral natural frequency each contact rings up) at "
                                        "least this x their median (white noise: 4.2 +- 1.0, at most 9.1 in 400 "
                                        "windows)", lo=1.0, hi=1e9)
     novelty_factor: float = tunable(1.0, "a window is unknown when its novelty distance exceeds this x the limit "
@@ -304,8 +304,9 @@ def contact_evidence(features: dict, mode: str, config: "DetectorConfig | None" 
     with some: contact impulses excite every order (a comb far above the few harmonics a smooth
     nonlinearity gives), an intermittent contact makes the lateral motion period-2 (half orders), each
     contact rings a natural frequency, which stands between the orders when the motion does not repeat
-    every revolution or two (ring peaks), and a torsional channel's comb reaches far above its natural
-    frequency after each friction impulse. The
+    every revolution or two (the lateral ring peak), and a torsional channel's comb reaches far above its
+    natural frequency after each friction impulse. A torsional tone between the orders is not taken: a
+    drive train's torsional resonance gives one without any contact. The
     torsional half orders are not taken: free torsional vibration at a natural frequency that lies on a half
     order (95.4 Hz is 6.5X at 14.64 Hz) would pass for period-2 motion."""
     cfg = config or DetectorConfig()
@@ -323,9 +324,6 @@ def contact_evidence(features: dict, mode: str, config: "DetectorConfig | None" 
         v = _at_least(features, "tors_comb_snr", cfg.contact_tors_comb_snr)
         if v is not None:
             out.append(f"torsional comb above the natural frequency: {v:.3g} x the noise floor")
-        v = _at_least(features, "tors_ring_peak", cfg.contact_ring_peak)
-        if v is not None:
-            out.append(f"torsional ring between the orders: {v:.3g} x their median")
     return out
 
 
@@ -361,8 +359,9 @@ def _scores(features: dict, cfg: DetectorConfig) -> tuple[dict, dict, str, str]:
     if not (isinstance(share, (int, float)) and math.isfinite(share)):
         raise InvalidWindow(f"lat_1x_share = {share!r} is not finite")
     if share < cfg.min_1x_share:
-        raise InvalidWindow(f"no rotor response: lat_1x_share = {share:.4g} < min_1x_share = {cfg.min_1x_share:g} "
-                            "(the lateral signal is not synchronous with the shaft)")
+        raise InvalidWindow(f"no rotor response at 1X: lat_1x_share = {share:.4g} < min_1x_share = "
+                            f"{cfg.min_1x_share:g} (noise alone, or a motion of orders other than 1X, which no "
+                            "class was fitted on)")
     models = cfg.models[mode]
     need = sorted({f for m in models.values() for f in m.features})
     bad = invalid_features(features, need)

@@ -68,9 +68,10 @@ rotation, so forward whirl ``Q_{+k}`` turns with the shaft and ``Q_{-k}`` agains
 probe angles and direction of rotation are turned into this frame before the features,
 ``msgs_util.probes``). Each order is over the whole 1X, ``|Q_1| = sqrt(|Q_{+1}|^2 + |Q_{-1}|^2)``,
 which a decided window has whichever way it whirls:
-    ``lat_2x_whirl``, ``lat_3x_whirl``: minor semi-axis of the 2X (3X) orbit ellipse,
-    ``| |Q_{+k}| - |Q_{-k}| |`` / ``|Q_1|`` (a crack breathing under gravity whirls at 2X;
-    a rub's harmonics are straight lines along the contact normal); ``lat_2x_major``,
+    ``lat_2x_whirl``, ``lat_3x_whirl``: the forward minor semi-axis of the 2X (3X) orbit ellipse,
+    ``max(0, |Q_{+k}| - |Q_{-k}|)`` / ``|Q_1|`` (a crack breathing under gravity whirls forward at
+    2X; a rub's harmonics are straight lines along the contact normal; a 2X whirling backward, as
+    a misaligned coupling on anisotropic supports can give, is no crack whirl: 0); ``lat_2x_major``,
     ``lat_3x_major``: major semi-axis / ``|Q_1|`` (0 where the order is below the floor);
     ``lat_1x_backward``: ``|Q_{-1}| / |Q_1|``, in [0, 1] (reported; no score uses it: a
     backward 1X orbit is no crack or rub by itself).
@@ -194,16 +195,17 @@ def _lateral_orders(chans: list, theta, n_rev, hi, E, cfg: FeatureConfig) -> tup
 
 
 def _orbit(y, z, theta, spec, cfg: FeatureConfig) -> dict:
-    """Whirl of the orbit ``y + j z`` (rotor frame: forward = the sense of rotation), each order over the
-    whole 1X, ``sqrt(|Q+1|^2 + |Q-1|^2)``, which a window that gets a decision has (``min_1x_share``) whichever
-    way it whirls; 2X and 3X count only above the noise floor (``order_snr_min``), else 0."""
+    """Whirl of the orbit ``y + j z`` (rotor frame: forward = the sense of rotation; the whirl features count the
+    forward part only), each order over the whole 1X, ``sqrt(|Q+1|^2 + |Q-1|^2)``, which a window that gets a
+    decision has (``min_1x_share``) whichever way it whirls; 2X and 3X count only above the noise floor
+    (``order_snr_min``), else 0."""
     fwd, bwd = whirl_components(y, z, theta, (1, 2, 3))
     F, B = np.abs(fwd), np.abs(bwd)
     r1 = float(math.hypot(F[0], B[0]))
     out = {"lat_1x_backward": _ratio(B[0], r1)}
     for k in (2, 3):
         on = spec.above(float(k), cfg.order_snr_min)
-        out[f"lat_{k}x_whirl"] = _ratio(abs(F[k - 1] - B[k - 1]), r1) if on else 0.0
+        out[f"lat_{k}x_whirl"] = _ratio(max(0.0, F[k - 1] - B[k - 1]), r1) if on else 0.0
         out[f"lat_{k}x_major"] = _ratio(F[k - 1] + B[k - 1], r1) if on else 0.0
     return out
 

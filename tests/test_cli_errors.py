@@ -222,10 +222,13 @@ def test_analyze_with_one_probe_decides_and_says_in_which_mode(files, capsys):
     rep = json.loads(capsys.readouterr().out)
     # 2880 samples at one per degree = 8 revolutions = 2 windows of four, and every one is decided: the
     # signal is a pure 1 um 1X (unbalance only, no 2X/3X of a crack, no sub-harmonic or clipping of a
-    # rub) plus a torsional sine, so the answer is healthy, in the mode of lateral_y + torsional
+    # rub) plus a steady torsional sine at the torsional natural frequency, in the mode of lateral_y +
+    # torsional. The torsional tone is what the paper's rub shows, so the rub score is high; but nothing
+    # shows contact (no comb, no half orders, no lateral ring), and the tuning space has no healthy rotor that
+    # twists: the honest answer is unknown, with the reason, never rub
     assert len(rep["decisions"]) == 2
     for d in rep["decisions"]:
-        assert d["decision"] == "healthy", d
+        assert d["decision"] == "unknown" and "without contact evidence" in d["reason"], d
         assert d["mode"] == "one_probe_torsional" and d["note"].startswith("one lateral probe"), d
 
 

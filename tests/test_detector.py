@@ -132,7 +132,7 @@ def test_noise_alone_gets_no_decision_and_says_why(seed):
     y, z, t = (rng.standard_normal(N) for _ in range(3))
     f = window_features(y * 1e-6, z * 1e-6, t * 1e-6, FS, F_ROT)
     assert f["lat_1x_share"] < 0.01
-    with pytest.raises(InvalidWindow, match=r"no rotor response: lat_1x_share = .* < min_1x_share = 0.01"):
+    with pytest.raises(InvalidWindow, match=r"no rotor response at 1X: lat_1x_share = .* < min_1x_share = 0.01"):
         classify_window(f)
 
 

@@ -124,10 +124,15 @@ def _analyze_one(item: dict) -> list[dict]:
             from hht_monitor_node.recordings import load_recording, resolve_probes
             arrays, fs, _f_rot = load_recording(path)
             probes, _ = resolve_probes(path, st.get("probe_angles"), st.get("rotation"))
-            results, _ = run_arrays({k: arrays[k] for k in _MONITOR if k in arrays}, fs,
-                                    pipeline=MonitorPipeline(item["detector"], revolutions=st["revolutions"],
-                                                             torsional_hz=st["torsional_hz"], probes=probes))
-            windows = [r.as_dict() for r in results]
+            results, pipe = run_arrays({k: arrays[k] for k in _MONITOR if k in arrays}, fs,
+                                       pipeline=MonitorPipeline(item["detector"], revolutions=st["revolutions"],
+                                                                torsional_hz=st["torsional_hz"], probes=probes))
+            windows = [r.as_dict() for r in results] + [     # a discarded window is a row with its reason
+                {"index": e.window, "first_index": e.first_index, "last_index": e.first_index + e.count - 1,
+                 "error": "discarded: " + e.detail.split("discarded: ", 1)[-1]}
+                for e in pipe.events if e.kind == "window_discarded" and e.window is not None
+                and e.first_index is not None]
+            windows.sort(key=lambda w: w.get("index", 0))
             if not windows:
                 raise ValueError(f"{path.name}: no complete window of {st['revolutions']} revolutions")
     except Exception as exc:           # noqa: BLE001 - a file that cannot be analysed is a result of the run

@@ -38,6 +38,7 @@ from hht_monitor_node.messages import json_safe as _clean
 
 from .metrics import CLASSES, COLUMNS, auc, balanced_accuracy, confusion_matrix, recall, roc_curve
 from .space_cases import SNR_LEVELS_DB, SpaceCase, make_space_cases, simulate_space_case, with_noise
+from .space_confounders import geometry
 
 __all__ = ["DEFAULT_CASES", "TUNE_CASES", "TUNE_SEED", "REPORT_SEED", "MODES", "window_inputs", "case_features", "evaluate_case",
            "run_space", "summarize", "format_report", "design_cases", "load_records", "save_records"]
@@ -55,19 +56,25 @@ _CHANNELS = ("shaft_angle_deg", "lateral_y_m", "lateral_z_m", "torsional_rad")
 def _case_meta(sim: dict) -> dict:
     return {"case": sim["case"].as_dict(), "critical_hz": sim["critical_hz"], "torsional_hz": sim["torsional_hz"],
             "speed_hz": sim["speed_hz"], "clearance_m": sim["clearance_m"], "excursion_m": sim["excursion_m"],
-            "half_orbit_m": sim["half_orbit_m"], "truth": list(sim["truth"]),
+            "half_orbit_m": sim["half_orbit_m"], "rub_margin_used": sim.get("rub_margin_used"),
+            "truth": list(sim["truth"]),
             "contact_fraction": list(sim["contact_fraction"]), "contact_before": list(sim["contact_before"])}
 
 
-def window_inputs(noisy: dict, w: int) -> tuple:
+def window_inputs(noisy: dict, w: int, rotor_frame: bool = True) -> tuple:
     """``(y, z, t, fs, f_rot, angle)`` of window ``w`` as :class:`MonitorPipeline` hands them to
-    ``compute_features`` (f_rot from the keyphasor angle over the window)."""
+    ``compute_features`` (f_rot from the keyphasor angle over the window; the two probes turned into the
+    rotor frame by the case's probe geometry, as the pipeline does; ``rotor_frame`` False: the probes' own
+    readings, what one probe alone gives)."""
     n = 360 * noisy["revolutions"]
     sl = slice(w * n, (w + 1) * n)
     a = noisy["shaft_angle_deg"][sl]
     fs = noisy["fs"]
     f_rot = float((a[-1] - a[0]) / (a.size - 1) * fs / 360.0)
-    return (noisy["lateral_y_m"][sl], noisy["lateral_z_m"][sl], noisy["torsional_rad"][sl], fs, f_rot, a)
+    y, z = noisy["lateral_y_m"][sl], noisy["lateral_z_m"][sl]
+    if rotor_frame:
+        y, z = geometry(noisy["case"].confounders).to_rotor_frame(y, z)
+    return (y, z, noisy["torsional_rad"][sl], fs, f_rot, a)
 
 
 def case_features(case: SpaceCase, *, snrs=SNR_LEVELS_DB, windows: int = 2) -> dict:
@@ -81,10 +88,11 @@ def case_features(case: SpaceCase, *, snrs=SNR_LEVELS_DB, windows: int = 2) -> d
         noisy = with_noise(sim, snr)
         for w in range(windows):
             y, z, t, fs, f_rot, a = window_inputs(noisy, w)
+            p1 = window_inputs(noisy, w, rotor_frame=False)[0]            # one probe: its own reading
             row = {"snr_db": snr, "window": w}
-            for key, zz in (("features", z), ("features_1p", None)):
+            for key, yy, zz in (("features", y, z), ("features_1p", p1, None)):
                 try:
-                    f, _ = compute_features(y, zz, t, fs, f_rot, shaft_angle_deg=a)
+                    f, _ = compute_features(yy, zz, t, fs, f_rot, shaft_angle_deg=a)
                     f.pop("burst_angles_deg", None)
                 except ValueError as exc:
                     f = None
@@ -98,7 +106,8 @@ def _decision_record(d=None, reason: str | None = None) -> dict:
     if d is None:
         return {"decision": None, "reason": reason, "scores": None}
     return {"decision": d.window_decision, "held": d.decision, "scores": {k: round(v, 5) for k, v in d.scores.items()},
-            "note": d.note}
+            "note": d.note, "reason": d.reason or None, "contact": len(d.contact),
+            "novelty": None if d.novelty is None else d.novelty["distance"]}
 
 
 def evaluate_case(case: SpaceCase, *, snrs=SNR_LEVELS_DB, windows: int = 2, detector_config=None,
@@ -121,7 +130,8 @@ def evaluate_case(case: SpaceCase, *, snrs=SNR_LEVELS_DB, windows: int = 2, dete
             seen[int(np.floor(kwargs["shaft_angle_deg"][0] / win_deg + 1e-9))] = f
             return f, h
 
-        pipe = MonitorPipeline(detector_config, revolutions=noisy["revolutions"], features_fn=capture)
+        pipe = MonitorPipeline(detector_config, revolutions=noisy["revolutions"], features_fn=capture,
+                               probes=geometry(case.confounders))
         results, pipe = run_arrays({k: noisy[k] for k in _CHANNELS}, noisy["fs"], pipeline=pipe)
         by_index = {r.index: r for r in results}
         discarded = {e.window: e.detail.split("discarded: ", 1)[-1] for e in pipe.events
@@ -151,7 +161,7 @@ def evaluate_case(case: SpaceCase, *, snrs=SNR_LEVELS_DB, windows: int = 2, dete
                     row["lateral"] = _decision_record(None, f"invalid ({exc.reason})")
                 if keep_features:
                     row["features"] = {k: v for k, v in feats.items() if k != "burst_angles_deg"}
-            y, _z, t, fs, f_rot, a = window_inputs(noisy, w)
+            y, _z, t, fs, f_rot, a = window_inputs(noisy, w, rotor_frame=False)
             try:
                 f1, _ = compute_features(y, None, t, fs, f_rot, shaft_angle_deg=a)
             except ValueError as exc:
@@ -255,6 +265,43 @@ def _rows(records: list, mode: str, snr: float):
                 yield r, w, w[mode]
 
 
+#: the groups of the per-confounder report ("none": a case without any)
+CONFOUNDER_GROUPS = ("none", "flexible supports", "anisotropic supports", "misalignment", "bow", "probe mounting")
+
+
+def _labels(case: dict) -> list[str]:
+    from .space_confounders import Confounders
+    c = dict(case.get("confounders") or {})
+    if "probe_angles_deg" in c:
+        c["probe_angles_deg"] = tuple(c["probe_angles_deg"])
+    return Confounders(**c).labels if c else []
+
+
+def _by_confounder(records: list, snr: float) -> dict:
+    """Per confounder group and mode (default path, lateral only): windows, balanced accuracy, the share of the
+    healthy windows called a fault (crack, rub or crack_rub) and the share called unknown."""
+    out = {}
+    for mode in ("full", "lateral"):
+        per = {}
+        for g in CONFOUNDER_GROUPS:
+            truth, pred = [], []
+            for r, w, d in _rows(records, mode, snr):
+                lab = _labels(r["case"])
+                if (g == "none" and not lab) or g in lab:
+                    truth.append(r["truth"][w["window"]])
+                    pred.append(d["decision"])
+            if not truth:
+                continue
+            cm = confusion_matrix(truth, pred)
+            h = [p for t, p in zip(truth, pred) if t == "healthy"]
+            per[g] = {"n_windows": len(truth), "balanced_accuracy": balanced_accuracy(cm), "confusion": cm.tolist(),
+                      "healthy_windows": len(h),
+                      "healthy_called_fault": (sum(p in ("crack", "rub", "crack_rub") for p in h) / len(h)) if h else None,
+                      "healthy_called_unknown": (sum(p == "unknown" for p in h) / len(h)) if h else None}
+        out[mode] = per
+    return out
+
+
 def summarize(records: list) -> dict:
     """Per noise level and mode: confusion matrix, balanced accuracy, recall, decisions missing (with
     their reasons), ROC and AUC of each fault score; the torsional-frequency estimate against the
@@ -265,7 +312,7 @@ def summarize(records: list) -> dict:
     for snr in snrs:
         lv = {}
         for mode in MODES:
-            truth, pred, reasons = [], [], {}
+            truth, pred, reasons, unknown = [], [], {}, {}
             sc = {"crack": ([], []), "rub": ([], [])}
             for r, w, d in _rows(records, mode, snr):
                 t = r["truth"][w["window"]]
@@ -275,6 +322,9 @@ def summarize(records: list) -> dict:
                     key = (d.get("reason") or "?").split(" (")[0]
                     reasons[key] = reasons.get(key, 0) + 1
                 else:
+                    if d["decision"] == "unknown":
+                        key = (d.get("reason") or "?").split(":")[0].split(" (")[0]
+                        unknown[key] = unknown.get(key, 0) + 1
                     for fault in ("crack", "rub"):
                         sc[fault][0].append(fault in t)
                         sc[fault][1].append(d["scores"][fault])
@@ -288,8 +338,11 @@ def summarize(records: list) -> dict:
                     roc[fault] = {"auc": auc(fpr, tpr), "fpr": fpr.tolist(), "tpr": tpr.tolist()}
             lv[mode] = {"n_windows": len(truth), "confusion": cm.tolist(), "balanced_accuracy": balanced_accuracy(cm),
                         "accuracy": float(np.trace(cm[:, :4]) / max(1, cm.sum())), "recall": recall(cm),
-                        "no_decision": int(cm[:, 4].sum()), "no_decision_reasons": reasons, "roc": roc}
+                        "no_decision": int(cm[:, COLUMNS.index("none")].sum()), "no_decision_reasons": reasons,
+                        "unknown": int(cm[:, COLUMNS.index("unknown")].sum()), "unknown_reasons": unknown,
+                        "roc": roc}
             out["n_windows_per_level"] = len(truth)
+        lv["confounders"] = _by_confounder(records, snr)
         errs = []
         for r, w, d in _rows(records, "full", snr):
             if "rub" in r["truth"][w["window"]] and d.get("torsional_hz"):
@@ -326,6 +379,17 @@ def format_report(rep: dict, *, title: str = "") -> str:
                              + f"{('-' if r is None else f'{100 * r:.1f}%'):>{w}}")
             if m["no_decision"]:
                 lines.append("  no decision: " + ", ".join(f"{k} {v}" for k, v in m["no_decision_reasons"].items()))
+            if m.get("unknown"):
+                lines.append("  unknown: " + ", ".join(f"{k} {v}" for k, v in m["unknown_reasons"].items()))
+        for mode, per in (lv.get("confounders") or {}).items():
+            lines.append(f"  by confounder ({'default path' if mode == 'full' else 'lateral only'}, {snr} dB):")
+            for g, m in per.items():
+                hf = m["healthy_called_fault"]
+                hu = m["healthy_called_unknown"]
+                lines.append(f"    {g:<22} {m['n_windows']:>5} windows, balanced accuracy "
+                             f"{100 * m['balanced_accuracy']:.1f} %" + (
+                                 f"; healthy called a fault {100 * hf:.1f} %, unknown {100 * hu:.1f} % "
+                                 f"(of {m['healthy_windows']})" if hf is not None else ""))
         te = lv.get("torsional_estimate")
         if te:
             lines.append(f"  torsional natural frequency estimated in {te['windows']} windows with contact: median "

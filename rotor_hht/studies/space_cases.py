@@ -20,8 +20,14 @@ Each case draws, from its own generator ``numpy.random.default_rng([seed, index]
 * clearance: ``excursion + margin x half_orbit`` around the radial excursion of the disc
   from the stator centre (on the bearing line) in a rub-free run of the same case, with
   margin in -[0.02, 1.5] for a case drawn to rub (from a graze to heavy contact) and
-  +[0.02, 0.5] for one drawn not to;
-* classes drawn in turn (healthy, crack, rub, crack_rub, ...).
+  +[0.02, 0.5] for one drawn not to; a rub whose integration diverges (the disc pressed into
+  the stator beyond what the contact model holds, as soft supports' sag can do) is run again
+  with half the interference, up to three times (``rub_margin_used`` in the record);
+* classes drawn in turn (healthy, crack, rub, crack_rub, ...);
+* what plants have (:mod:`.space_confounders`, a generator of its own): flexible bearings isotropic
+  to 4:1 anisotropic, a coupling misalignment (2X), a residual bow (1X), probes mounted at other
+  angles and shafts turning the other way. The speed ratio is of the first critical of the rotor *on
+  its supports*. ``make_space_cases(..., confounders=False)`` draws the space without them.
 
 The simulation is the reduced model; the warm-up lasts ``5`` time constants of the
 least damped bending mode, ``5 x speed_ratio / (2 pi zeta)`` revolutions (at least 8),
@@ -42,9 +48,11 @@ rounding errors.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
+
+from .space_confounders import Confounders, apply_supports, draw_confounders, probe_readings, with_misalignment_and_bow
 
 __all__ = ["SpaceCase", "make_space_cases", "rotor_config", "simulate_space_case", "with_noise", "add_noise",
            "label_of", "noisy_channels", "KINDS", "RANGES", "SNR_LEVELS_DB", "PAPER_ECCENTRICITY_M", "DISC_RADIUS_M",
@@ -83,13 +91,16 @@ class SpaceCase:
     crack_depth: float           # a/d; 0 = no crack
     unbalance_factor: float      # x the paper's eccentricity
     rub_margin: float            # clearance = excursion + rub_margin x half orbit (< 0: drawn to rub)
+    confounders: Confounders = field(default_factory=Confounders)     # supports, misalignment, bow, probes
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        d["confounders"] = self.confounders.as_dict()
+        return d
 
 
-def make_space_cases(n_cases: int, seed: int) -> list[SpaceCase]:
-    """The first ``n_cases`` cases of the space for ``seed``."""
+def make_space_cases(n_cases: int, seed: int, confounders: bool = True) -> list[SpaceCase]:
+    """The first ``n_cases`` cases of the space for ``seed`` (``confounders``: with what plants have)."""
     n_cases = _check_int(n_cases, "n_cases", 1)
     seed = _check_int(seed, "seed", 0)
     R = RANGES
@@ -108,7 +119,8 @@ def make_space_cases(n_cases: int, seed: int) -> list[SpaceCase]:
         out.append(SpaceCase(index=i, seed=seed, design=design, length_m=length, diameter_m=diam,
                              disc_mass_kg=mass, speed_ratio=ratio,
                              crack_depth=depth if "crack" in design else 0.0, unbalance_factor=unb,
-                             rub_margin=-m_rub if "rub" in design else m_free))
+                             rub_margin=-m_rub if "rub" in design else m_free,
+                             confounders=draw_confounders(seed, i) if confounders else Confounders()))
     return out
 
 
@@ -121,10 +133,11 @@ def warmup_revolutions(speed_ratio: float, zeta: float = DAMPING_RATIO, time_con
 def _rotor(case: SpaceCase):
     from rotor_sim_node.model.config import preset
     m, r = case.disc_mass_kg, DISC_RADIUS_M
-    return preset("paper", "healthy").replace(**{
+    return apply_supports(preset("paper", "healthy").replace(**{
         "shaft.length_m": case.length_m, "shaft.diameter_m": case.diameter_m, "disc.mass_kg": m,
         "disc.radius_m": r, "disc.polar_inertia_kg_m2": m * r * r / 2.0,
-        "disc.diametral_inertia_kg_m2": m * r * r / 4.0, "rub.offset_y_m": 0.0, "rub.offset_z_m": 0.0})
+        "disc.diametral_inertia_kg_m2": m * r * r / 4.0, "rub.offset_y_m": 0.0, "rub.offset_z_m": 0.0}),
+        case.confounders)
 
 
 def rotor_config(case: SpaceCase):
@@ -159,29 +172,43 @@ def simulate_space_case(case: SpaceCase, *, windows: int = 2, revolutions: int =
     window ``contact_fraction``, ``contact_before`` (contact in the ``guard`` revolutions before
     it) and ``truth``.
     """
+    from rotor_sim_node.model.newmark import SimulationDiverged
     from rotor_sim_node.model.simulate import run
     windows = _check_int(windows, "windows", 1)
     base, f_c, f_t = rotor_config(case)
     n_rev = revolutions * windows
+    base = with_misalignment_and_bow(base, case.confounders, n_rev)
     free = run(base, revolutions=n_rev, model="reduced")
     er = np.hypot(free.lateral_y_m - base.rub.offset_y_m, free.lateral_z_m - base.rub.offset_z_m)
     excursion = float(er.max())
     half_orbit = 0.5 * float(er.max() - er.min())
-    clearance = excursion + case.rub_margin * half_orbit
     warm = base.integration.warmup_revolutions
-    cfg = base.replace(**{"rub.enabled": True, "rub.clearance_m": clearance,
-                          "integration.warmup_revolutions": float(max(0.0, warm - guard))})
-    res = run(cfg, revolutions=n_rev + guard, model="reduced")
+    margin = case.rub_margin
+    for attempt in range(4):
+        clearance = excursion + margin * half_orbit
+        cfg = base.replace(**{"rub.enabled": True, "rub.clearance_m": clearance,
+                              "integration.warmup_revolutions": float(max(0.0, warm - guard))})
+        try:
+            res = run(cfg, revolutions=n_rev + guard, model="reduced")
+            break
+        except SimulationDiverged:
+            # the disc pressed into the stator beyond what the contact model holds (soft supports sag
+            # more): the case is run again with half the interference, and the record says so
+            if attempt == 3 or margin >= 0:
+                raise
+            margin *= 0.5
     g = 360 * guard
     win = 360 * revolutions
     contact = res.contact
     out = {"case": case, "cfg": cfg, "critical_hz": f_c, "torsional_hz": f_t, "speed_hz": float(cfg.speed_hz),
            "fs": float(res.sample_rate_hz), "clearance_m": clearance, "excursion_m": excursion,
-           "half_orbit_m": half_orbit, "revolutions": revolutions, "windows": windows,
+           "half_orbit_m": half_orbit, "rub_margin_used": margin, "revolutions": revolutions, "windows": windows,
            "shaft_angle_deg": res.shaft_angle_deg[g:] - res.shaft_angle_deg[g],
            "contact": contact[g:].copy()}
     for ch in ("lateral_y_m", "lateral_z_m", "torsional_rad"):
         out[ch] = getattr(res, ch)[g:].copy()
+    # what the case's probes read (the rotor frame turned into their mounting; the monitor is told it)
+    out["lateral_y_m"], out["lateral_z_m"] = probe_readings(out["lateral_y_m"], out["lateral_z_m"], case.confounders)
     out["contact_fraction"] = [float(contact[g + w * win:g + (w + 1) * win].mean()) for w in range(windows)]
     out["contact_before"] = [bool(contact[g + w * win - g:g + w * win].any()) if g else False
                              for w in range(windows)]
