@@ -45,6 +45,12 @@ class Baseline:
     def ready(self) -> bool:
         return self.mean is not None
 
+    def __repr__(self) -> str:
+        """The whole state (two baselines with the same windows have the same repr)."""
+        arr = (lambda a: None if a is None else [float(x) for x in a])
+        return (f"Baseline(n_windows={self.n_windows}, mode={self.mode!r}, names={self.names!r}, "
+                f"rows={[arr(r) for r in self._rows]!r}, mean={arr(self.mean)!r}, std={arr(self.std)!r})")
+
     def update(self, z, names, mode: str) -> dict:
         """Add a decided window's standardised features (while learning) or measure its change."""
         if self.n_windows == 0 and not self.ready:

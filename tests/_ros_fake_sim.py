@@ -47,7 +47,7 @@ class FakeStream:
             "shaft_angle_deg": ang,
             "lateral_y_m": y,
             "lateral_z_m": amp * np.sin(th),
-            "torsional_rad": 1e-6 * np.sin(2 * th),
+            "torsional_rad": 1e-13 * np.sin(2 * th),      # below the monitor's torsional floor: flat
             "contact": np.abs(y) > self.clearance_m,
             "crack_open_fraction": 0.5 + 0.5 * np.cos(th),
         }

@@ -43,7 +43,7 @@ def chunk_bytes(i: int, fs: float, t0: float, nan: bool = False) -> bytes:
     rng = np.random.default_rng(i)
     y = 1e-5 * np.cos(th) + 1e-7 * rng.standard_normal(N)
     z = 1e-5 * np.sin(th) + 1e-7 * rng.standard_normal(N)
-    tors = 1e-6 * np.cos(th) + 1e-8 * rng.standard_normal(N)
+    tors = 1e-8 * rng.standard_normal(N)             # a torsional sensor that sees only its noise (no twist)
     if nan:
         y[10:13] = np.nan
     return chunk_to_cdr(vibration_chunk(fs, i * N, t0, shaft_angle=k, lateral_y=y, lateral_z=z, torsional=tors))

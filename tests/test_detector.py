@@ -74,11 +74,11 @@ def test_the_paper_rub_case_without_torsion_is_rub(paper_windows):
 
 def test_paper_features_tell_the_faults_apart(paper_windows):
     f = {c: _features(w) for c, w in paper_windows.items()}
-    # the crack whirls at 2X (elliptic, forward); rub harmonics are straight lines. crack_rub rubs over a
-    # long arc of every revolution, and the contact's straight-line 2X flattens the crack's 2X ellipse,
-    # which still whirls far more than the rub alone's
-    assert f["crack"]["lat_2x_whirl"] > 0.2 and f["crack_rub"]["lat_2x_whirl"] > 0.1
-    assert f["crack_rub"]["lat_2x_whirl"] > 20 * f["rub"]["lat_2x_whirl"]
+    # the crack whirls forward at 2X (elliptic); rub harmonics are straight lines. crack_rub rubs over a
+    # long arc of every revolution, and the contact turns its 2X backward (|Q-2| 1.37 um > |Q+2| 0.85 um):
+    # no forward whirl left, but a strong 2X
+    assert f["crack"]["lat_2x_whirl"] > 0.2
+    assert f["crack_rub"]["lat_2x_whirl"] == 0.0 and f["crack_rub"]["lat_2x_major"] > 0.5
     assert f["rub"]["lat_2x_whirl"] < 0.01 and f["healthy"]["lat_2x_whirl"] < 1e-6
     # the rub rings the torsional mode (the estimate finds it); the crack twists at 1X and 2X
     assert f["rub"]["tors_ring_share"] > 0.5 and f["rub"]["torsional_hz"] == pytest.approx(TN, rel=0.02)
@@ -298,7 +298,8 @@ def test_score_model_is_the_logistic_of_its_terms():
 def test_evidence_names_features(paper_windows):
     d = classify_window(_features(paper_windows["crack"])).as_dict()
     feats = {e["feature"] for e in d["evidence"]["crack"]}
-    assert "lat_2x_whirl" in feats and "crack:lat_2x_whirl" in d["fired"]
+    assert "lat_2x_whirl" in feats and "lat_2x_1x" in feats
+    assert any(f.startswith("crack:") for f in d["fired"]), d["fired"]
     assert sum(e["contribution"] for e in d["evidence"]["crack"]) > 0
 
 

@@ -18,6 +18,7 @@ from rotor_hht.studies.space_cases import (
     warmup_revolutions,
     with_noise,
 )
+from rotor_hht.studies.space_confounders import Confounders
 
 
 def test_cases_are_seeded_balanced_and_in_range():
@@ -42,7 +43,8 @@ def test_each_rotor_gets_its_own_modes_and_damping():
     assert cfg.speed_hz == pytest.approx(c.speed_ratio * f_c)
     assert cfg.damping.f1_hz == f_c and cfg.damping.f2_hz == f_t and f_t > f_c
     assert cfg.disc.polar_inertia_kg_m2 == pytest.approx(c.disc_mass_kg * 0.09 ** 2 / 2)
-    paper = type(c)(**{**c.as_dict(), "length_m": 0.7, "diameter_m": 0.025, "disc_mass_kg": 6.0})
+    paper = type(c)(**{**c.as_dict(), "length_m": 0.7, "diameter_m": 0.025, "disc_mass_kg": 6.0,
+                       "confounders": Confounders()})               # the paper's rigid bearings
     _, f_c0, f_t0 = rotor_config(paper)
     assert f_c0 == pytest.approx(43.9, abs=0.05) and f_t0 == pytest.approx(95.35, abs=0.05)
     assert warmup_revolutions(0.45) == 18 and warmup_revolutions(0.2) == 8

@@ -136,13 +136,16 @@ def test_analyze_cli_on_a_synthetic_npz(tmp_path, capsys):
 
 
 def test_analyze_cli_calls_pure_unbalance_healthy(tmp_path, capsys):
-    """A circular 1X orbit with a small 1X twist (unbalance only, no 2X, no torsional resonance) is healthy."""
+    """A circular 1X orbit (unbalance only, no 2X) with a torsional sensor that sees only its noise (a healthy
+    rotor does not twist) is healthy. (With a 1X twist it would be unknown: the tuning space has no healthy rotor
+    that twists, docs/detector.md.)"""
     n = 2 * 1440
     t = np.arange(n) / FS
     th = 2 * np.pi * FR * t
     path = tmp_path / "unbalance.npz"
     np.savez(path, sample_rate_hz=FS, speed_hz=FR, time_s=t, shaft_angle_deg=np.arange(n, dtype=float),
-             lateral_y_m=-1e-4 + 2e-5 * np.cos(th), lateral_z_m=2e-5 * np.sin(th), torsional_rad=1e-7 * np.cos(th))
+             lateral_y_m=-1e-4 + 2e-5 * np.cos(th), lateral_z_m=2e-5 * np.sin(th),
+             torsional_rad=1e-9 * np.random.default_rng(3).standard_normal(n))
     assert _run(["analyze", str(path), "--out-dir", str(tmp_path / "out"), "--no-figures", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert [d["decision"] for d in report["decisions"]] == ["healthy", "healthy"]

@@ -56,7 +56,9 @@ def test_a_noise_free_window_is_analysed_and_every_feature_is_bounded():
     # the 2X whirl ratio is the closed form: the 2X orbit is a forward circle of radius 0.2 over a 1X of 1
     assert f["lat_2x_whirl"] == pytest.approx(0.2, rel=1e-9)
     assert f["lat_2x_major"] == pytest.approx(0.2, rel=1e-9)
-    assert classify_window(f).decision in ("crack", UNKNOWN)
+    # a forward 2X of 0.2 lies where a crack's and a misaligned coupling's 2X both lie (the healthy class of the
+    # tuning space has misalignments): whatever the class, no rub without contact
+    assert classify_window(f).decision not in ("rub", "crack_rub")
 
 
 @pytest.mark.parametrize("sign", [1.0, -1.0])
@@ -117,15 +119,16 @@ def test_the_comb_of_white_noise_is_one_and_an_impact_train_stands_far_above():
 
 @pytest.mark.parametrize("snr_db", [None, 40.0, 30.0, 20.0])
 def test_a_smooth_2x_straight_line_is_never_a_rub(snr_db):
-    """The 2X of another simulator's crack (or of anisotropic supports): a straight line, smooth and periodic,
-    no impacts, no high orders. Without contact evidence it is crack or unknown, never rub or crack_rub."""
+    """The 2X of another simulator's crack (or of a misaligned coupling): a straight line, smooth and periodic,
+    no impacts, no high orders. Without contact evidence it is never rub or crack_rub (healthy, crack or
+    unknown: a misalignment's 2X is a line too, and a healthy machine in the tuning space)."""
     rng = np.random.default_rng(7)
     y = _noisy(np.cos(TH) + 0.3 * np.cos(2 * TH + 0.4), snr_db, rng)
     z = _noisy(np.sin(TH), snr_db, rng)
     f = window_features(y, z, None, FS, F_ROT)
     assert contact_evidence(f, "lateral") == []
     d = classify_window(f)
-    assert d.decision in ("crack", UNKNOWN), d.as_dict()
+    assert d.decision not in ("rub", "crack_rub"), d.as_dict()
 
 
 def test_a_rub_score_without_contact_evidence_is_not_a_rub(paper_lateral):

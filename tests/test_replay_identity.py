@@ -54,7 +54,8 @@ def test_live_decisions_equal_offline_per_window(replay):
 
 def test_live_diagnostics_and_images_equal_offline(replay):
     _, rec = replay
-    from hht_monitor_node import hhs_image as M
+    from hht_monitor_node import hhs_image as H
+    from hht_monitor_node import messages as M
     offline = run_mcap(BAG)
     by_window = {}
     for m in read_messages(rec, DIAGNOSTICS_TOPIC):
@@ -65,7 +66,7 @@ def test_live_diagnostics_and_images_equal_offline(replay):
                     by_window.setdefault(int(v["window"]), (int(st.level), v["decision"]))
     assert by_window == {r.index: (M.LEVEL_BYTES[r.level], r.decision) for r in offline.results}
     images = [bytes(m.msg.data) for m in read_messages(rec, HHS_TOPIC)]
-    assert images == [M.hhs_rgb(r.hhs).tobytes() for r in offline.results]
+    assert images == [H.hhs_rgb(r.hhs).tobytes() for r in offline.results]
 
 
 def test_offline_analysis_of_the_live_recording_is_the_same(replay):

@@ -85,8 +85,11 @@ def _accepts(kind, spec, value) -> bool:
     from rotor_sim_node.model.config import ConfigError, RotorConfig
     from rotor_sim_node.params import node_specs
     if kind == "sim" and spec.name not in {s.name for s in node_specs()}:
+        # the flexible bearings' fields and a misalignment act only on flexible bearings (else one error)
+        base = RotorConfig().replace(**{"bearings.model": "flexible"}) \
+            if spec.name.startswith(("bearings.k_", "bearings.c_", "misalignment.")) else RotorConfig()
         try:
-            RotorConfig().replace(**{spec.name: value})
+            base.replace(**{spec.name: value})
             return True
         except ConfigError:
             return False
@@ -330,7 +333,7 @@ def test_hhs_figure_is_readable():
     from types import SimpleNamespace
 
     from hht_monitor_node.hhs_figure import hhs_figure_rgb
-    from hht_monitor_node.messages import _lut
+    from hht_monitor_node.hhs_image import _lut
     e = np.zeros((180, 100))
     e[:, 5] = 1.0                                         # a 1X line: 14.64 Hz in bin 5 of 2.928 Hz
     r = SimpleNamespace(hhs=e, hhs_freq_edges_hz=np.linspace(0, 292.8, 101), hhs_time_s=(np.arange(180) + 0.5) * 8 / 5270.4,

@@ -324,6 +324,7 @@ def summarize(records: list) -> dict:
                 else:
                     if d["decision"] == "unknown":
                         key = (d.get("reason") or "?").split(":")[0].split(" (")[0]
+                        key = "rub score without contact evidence" if "without contact evidence" in key else key
                         unknown[key] = unknown.get(key, 0) + 1
                     for fault in ("crack", "rub"):
                         sc[fault][0].append(fault in t)
