@@ -47,7 +47,8 @@ class Baseline:
 
     def __repr__(self) -> str:
         """The whole state (two baselines with the same windows have the same repr)."""
-        arr = (lambda a: None if a is None else [float(x) for x in a])
+        def arr(a):
+            return None if a is None else [float(x) for x in a]
         return (f"Baseline(n_windows={self.n_windows}, mode={self.mode!r}, names={self.names!r}, "
                 f"rows={[arr(r) for r in self._rows]!r}, mean={arr(self.mean)!r}, std={arr(self.std)!r})")
 
