@@ -229,7 +229,8 @@ def _members(case: str, ks, windows: int, changes: dict | None = None):
 def ensemble_bounds(case: str, *, members: int = ENSEMBLE, windows: int = WINDOWS, changes: dict | None = None,
                     log=print) -> dict:
     """Statistics bounds of ``case`` (with ``changes``) from ``members`` trajectories (k = 1 .. members):
-    mean, standard deviation, lo/hi = mean -+ SIGMAS std; and the decisions' bound (see the module notes)."""
+    mean, standard deviation, lo/hi = mean -+ SIGMAS std sqrt(1 + 1/members) (the prediction interval of one new
+    trajectory); and the decisions' bound (see the module notes)."""
     stats, hits = [], []
     for k, p in _members(case, range(1, members + 1), windows, changes):
         stats.append(statistics(read_bag(p)))
@@ -241,7 +242,9 @@ def ensemble_bounds(case: str, *, members: int = ENSEMBLE, windows: int = WINDOW
     for name in STATISTICS:
         v = np.array([s[name] for s in stats])
         m, sd = float(v.mean()), float(v.std(ddof=1))
-        out[name] = {"mean": m, "std": sd, "lo": m - SIGMAS * sd, "hi": m + SIGMAS * sd}
+        # a new trajectory is a new draw, not the ensemble's mean: the prediction interval's sd sqrt(1 + 1/n)
+        half = SIGMAS * sd * math.sqrt(1.0 + 1.0 / v.size)
+        out[name] = {"mean": m, "std": sd, "lo": m - half, "hi": m + half}
     frac = np.array(hits, dtype=float) / windows
     bound = float(frac.mean() - SIGMAS * frac.std(ddof=1) / math.sqrt(TEST_MEMBERS))
     return {"members": members, "perturbation": PERTURBATION, "sigmas": SIGMAS, "statistics": out,
