@@ -30,6 +30,16 @@ def _window_key(f: dict):
     return (f["window"], f["fault"], f["window_decision"], f["scores"], f["first_index"], f["last_index"])
 
 
+def _live_windows(rec) -> list[dict]:
+    """The live recording's window decisions. A stale notice (``fault`` ``stale``: no input for longer than
+    ``stale_after_s``, which a loaded machine can cause between the player's last chunk and the monitor's
+    shutdown) is a statement about wall-clock time, not a window; it must say so and is set aside."""
+    faults = [json.loads(m.msg.data) for m in read_messages(rec, FAULT_TOPIC)]
+    others = [f for f in faults if "window_decision" not in f]
+    assert all(f["fault"] == "stale" and f["stale"] is True and f["confidence"] == 0.0 for f in others), others
+    return [f for f in faults if "window_decision" in f]
+
+
 def test_the_monitor_received_the_bag_unchanged(replay):
     _, rec = replay
     sent = [m.data for m in read_raw(BAG, VIBRATION_TOPIC)]
@@ -41,7 +51,7 @@ def test_live_decisions_equal_offline_per_window(replay):
     out, rec = replay
     offline = run_mcap(BAG)                                   # the node's defaults
     off = [json.loads(fault_fields(r)["data"]) for r in offline.results]
-    live = [json.loads(m.msg.data) for m in read_messages(rec, FAULT_TOPIC)]
+    live = _live_windows(rec)
     print("live:   ", [f["fault"] for f in live])
     print("offline:", [f["fault"] for f in off])
     assert len(off) == 12
@@ -49,7 +59,8 @@ def test_live_decisions_equal_offline_per_window(replay):
     for a, b in zip(live, off):
         assert a["features"] == b["features"] and a["evidence"] == b["evidence"]
     # what the scenario heard on the topic is the same
-    assert [(f["window"], f["fault"]) for f in out["faults"]] == [(f["window"], f["fault"]) for f in off]
+    heard = [f for f in out["faults"] if f["window_decision"] is not None]
+    assert [(f["window"], f["fault"]) for f in heard] == [(f["window"], f["fault"]) for f in off]
 
 
 def test_live_diagnostics_and_images_equal_offline(replay):
@@ -72,7 +83,7 @@ def test_live_diagnostics_and_images_equal_offline(replay):
 def test_offline_analysis_of_the_live_recording_is_the_same(replay):
     """The node's own recording of its input (record_input) analysed offline: the live decisions again."""
     _, rec = replay
-    live = [json.loads(m.msg.data) for m in read_messages(rec, FAULT_TOPIC)]
+    live = _live_windows(rec)
     again = run_mcap(rec)
     assert [(r.index, r.decision, {k: round(v, 4) for k, v in r.scores.items()}) for r in again.results] == \
         [(f["window"], f["fault"], f["scores"]) for f in live]
