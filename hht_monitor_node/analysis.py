@@ -52,7 +52,8 @@ def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int
     pipeline when the keyphasor angle is recorded (the same decisions as the ROS node), else
     window by window at the recorded speed. A window without a decision says why (``reason``).
     Without ``lateral_z_m`` or ``torsional_rad`` the decision is the mode of what is there
-    (``note``: e.g. "torsional channel absent: lateral rules only")."""
+    (``note``: e.g. "torsional channel absent: lateral rules only"). Also returns the detector's baseline at
+    the end (:meth:`~hht_monitor_node.baseline.Baseline.report`)."""
     from .detector import Detector, InvalidWindow
     from .features import window_features
     from .pipeline import run_arrays
@@ -69,7 +70,7 @@ def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int
             if e.kind == "window_discarded" and e.first_index is not None and e.first_index not in out:
                 out[e.first_index] = {"index": e.window, "decision": None,
                                       "reason": e.detail.split("discarded: ", 1)[-1]}
-        return out
+        return out, pipe.detector.baseline.report()
     det = Detector(detector_config)
     if probes is not None:                           # the pipeline does it in the branch above
         arrays = probes.to_rotor_frame_dict(arrays, "lateral_y_m", "lateral_z_m")
@@ -88,7 +89,7 @@ def _decisions(arrays: dict, fs: float, f_rot: float, revolutions: int, win: int
             out[w * win] = {"index": w, "decision": None, "reason": f"error ({exc})"}
             continue
         out[w * win] = {"index": w, **{k: d.get(k) for k in keys if k != "index"}}
-    return out
+    return out, det.baseline.report()
 
 
 def _time_warnings(arrays: dict, fs: float) -> list[str]:
@@ -175,9 +176,9 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
               "hht_options": opts, "channels": {}, "figures": [], "warnings": warnings,
               "probes": probes_info or describe(geom, "default" if probes is None else "given")}
     angle = arrays.get("shaft_angle_deg")
-    decisions = {}
+    decisions, report["baseline"] = {}, None
     if "lateral_y_m" in arrays:
-        decisions = _decisions({k: check_signal(arrays[k], k) if k in CHANNELS else arrays[k] for k in arrays},
+        decisions, report["baseline"] = _decisions({k: check_signal(arrays[k], k) if k in CHANNELS else arrays[k] for k in arrays},
                                fs, f_rot, revolutions, win, n_win, torsional_hz, detector_config, probes=geom)
     else:
         decisions = {w * win: {"index": w, "decision": None, "reason": "no lateral_y_m channel: the detector needs "

@@ -117,7 +117,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
         "probes": probes_info,
         "n_windows": len(run.results), "n_discarded": pipe.n_discarded,
         "pending_samples": pipe.pending_samples,
-        "decisions": counts, "majority": majority,
+        "decisions": counts, "majority": majority, "baseline": pipe.detector.baseline.report(),
         "windows": windows, "discarded": discarded,
         "events": dict(pipe.event_counts, **({"malformed": len(run.malformed)} if run.malformed else {})),
         "malformed": run.malformed,

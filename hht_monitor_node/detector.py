@@ -226,6 +226,9 @@ class DetectorConfig:
     models: dict = field(default_factory=default_models)
     #: {mode: NoveltyModel}; default: the packaged ones ({} = no novelty check)
     novelty: dict = field(default_factory=default_novelty)
+    #: a stored per-machine baseline (:meth:`.baseline.Baseline.as_dict` form); None: learned from the first
+    #: ``baseline_windows`` decided windows
+    baseline: dict | None = None
 
     def __post_init__(self):
         check_fields(self, "DetectorConfig.")
@@ -236,6 +239,14 @@ class DetectorConfig:
             fail("DetectorConfig.features", self.features, "a FeatureConfig")
         object.__setattr__(self, "models", models_from_dict(self.models))
         object.__setattr__(self, "novelty", novelty_from_dict(self.novelty))
+        if self.baseline is not None:
+            b = Baseline.from_dict(self.baseline)
+            nm = self.novelty.get(b.mode)
+            if nm is None:
+                fail("baseline.mode", b.mode, "a channel mode this monitor has a model of: " + ", ".join(self.novelty))
+            if tuple(nm.features) != b.names:
+                fail("baseline.features", list(b.names), f"the {len(nm.features)} features of this monitor's "
+                     f"{b.mode!r} model ({', '.join(nm.features)}): a baseline stored by the same version")
 
     def as_dict(self) -> dict:
         d = {k: getattr(self, k) for k in ("min_1x_share", "min_torsional_share", "decide", "enter", "leave",
@@ -245,6 +256,7 @@ class DetectorConfig:
         d["features"] = self.features.as_dict()
         d["models"] = {m: {f: s.as_dict() for f, s in per.items()} for m, per in self.models.items()}
         d["novelty"] = {m: n.as_dict() for m, n in self.novelty.items()}
+        d["baseline"] = self.baseline
         return d
 
 
@@ -428,6 +440,8 @@ class Detector:
             baseline = Baseline.from_dict(baseline)
         elif baseline is not None and not isinstance(baseline, Baseline):
             fail("baseline", type(baseline).__name__, "a Baseline, its stored form (a mapping) or None")
+        if baseline is None and cfg.baseline is not None:
+            baseline = Baseline.from_dict(cfg.baseline)
         self.baseline = baseline if baseline is not None else Baseline(cfg.baseline_windows)
 
     def reset(self) -> None:
@@ -455,9 +469,15 @@ class Detector:
         """Classify one window and advance the hysteresis; :class:`InvalidWindow` leaves the state as it was, and
         so does an unknown window (its decision is unknown, the faults' states wait for a known one)."""
         w, gated = _judge(features, self.config)
-        nm = self.config.novelty.get(w.mode)
-        base = self.baseline.update(nm.z(features), nm.features, w.mode) if nm is not None else \
-            {"state": "off", "note": f"no novelty model for mode {w.mode!r}"}
+        bmode = self.baseline.mode or w.mode            # the baseline's standardisation, once it has a mode
+        nm = self.config.novelty.get(bmode)
+        if nm is None:
+            base = {"state": "off", "note": f"no novelty model for mode {bmode!r}"}
+        elif not all(k in features for k in nm.features):
+            base = {"state": "ready" if self.baseline.ready else "learning", "change": None,
+                    "note": f"window of mode {w.mode!r} lacks the {bmode!r} baseline's features"}
+        else:
+            base = self.baseline.update(nm.z(features), nm.features, bmode, window_mode=w.mode)
         d = UNKNOWN if w.window_decision == UNKNOWN else self.step(gated)
         return Decision(decision=d, level=LEVELS[d], scores=w.scores, evidence=w.evidence,
                         window_decision=w.window_decision, mode=w.mode, note=w.note, contact=w.contact,

@@ -111,7 +111,7 @@ class HhtMonitorNode(Node):
         for s in param_specs():
             self.declare_parameter(s.name, s.default, _describe(s))
         p = {n: self.get_parameter(n).value for n in P.SPECS}
-        det = detector_config_from({n: p[n] for n in P.DETECTOR})
+        det = detector_config_from({n: p[n] for n in (*P.DETECTOR, "baseline_file")})   # a stored baseline is read here
         hhs_rgb([[1.0]], colormap=p["image_colormap"])          # validates the colormap name
         self.hardware_id = str(p["rotor_id"]) or topics.default_rotor_id(self.get_namespace())
         self.stale_timeout_s = float(p["stale_timeout_s"])
@@ -194,6 +194,7 @@ class HhtMonitorNode(Node):
             f"monitoring {self.vib_topic} as {self.hardware_id}: windows of {self.pipe.revolutions} revolutions, torsional "
             f"natural frequency {'estimated from the data' if self.pipe.torsional_hz is None else f'{self.pipe.torsional_hz:g} Hz'}"
             f", channels {mode}, {self.pipe.probes.text()}"
+            + (f", baseline from {p['baseline_file']}" if p["baseline_file"] else "")
             + (f", recording to {self.record_path}" if self.recorder else ""))
 
     # ------------------------------------------------------------------ parameters

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import fields
 
+from hht_monitor_node.baseline import load_baseline
 from hht_monitor_node.detector import DetectorConfig
 from hht_monitor_node.features import FeatureConfig
 from hht_monitor_node.tunables import field_specs
@@ -75,6 +76,9 @@ def param_specs() -> list[ParamSpec]:
         ParamSpec("hhs_max_order", 20.0, "HHS frequency axis: 0 .. this x shaft speed", (0.5, 1000.0)),
         ParamSpec("hhs_n_freq", 100, "HHS frequency bins (image height)", (2, 4096)),
         ParamSpec("hhs_time_bin", 8, "Samples per HHS time bin (image width = window / this)", (1, 100000)),
+        ParamSpec("baseline_file", "", "A stored per-machine baseline (JSON written by rotor-hht analyze "
+                  "--save-baseline) every window is compared with from the first; '' = learn it from the first "
+                  "detector.baseline_windows decided windows"),
         ParamSpec("record", "", "Record the results (diagnostics, fault JSON, HHS images) to this MCAP file; "
                   "'' = no recording"),
         ParamSpec("record_hhs", True, "Also record the HHS images (with record)"),
@@ -99,14 +103,17 @@ def probes_from(values: dict) -> ProbeGeometry:
 
 
 def detector_config_from(values: dict) -> DetectorConfig:
-    """A validated :class:`DetectorConfig` from ``detector.*`` parameter values (missing ones: defaults).
-    Raises ``ValueError`` naming the field."""
+    """A validated :class:`DetectorConfig` from ``detector.*`` parameter values (missing ones: defaults) and
+    ``baseline_file`` (a stored baseline, read and checked here). Raises ``ValueError`` naming the field."""
     base = DetectorConfig()
     feats = {f.name: type(f.default)(values.get(f"detector.features.{f.name}", getattr(base.features, f.name)))
              for f in fields(FeatureConfig)}
     kw = {f.name: type(f.default)(values.get(f"detector.{f.name}", getattr(base, f.name)))
-          for f in fields(DetectorConfig) if f.name not in ("features", "models", "novelty")}
-    return DetectorConfig(**kw, features=FeatureConfig(**feats), models=base.models, novelty=base.novelty)
+          for f in fields(DetectorConfig) if f.name not in ("features", "models", "novelty", "baseline")}
+    path = str(values.get("baseline_file") or "")
+    stored = load_baseline(path) if path else None
+    return DetectorConfig(**kw, features=FeatureConfig(**feats), models=base.models, novelty=base.novelty,
+                          baseline=stored)
 
 
 def params_yaml() -> str:

@@ -14,7 +14,9 @@ data for every file type, as the monitor node does, unless ``--torsional-hz`` (o
 evaluate``) lives in :mod:`rotor_hht.cli_evaluate`. ``analyze --probe-angles A1,A2 --rotation
 cw|ccw`` override the recording's probe geometry (:mod:`msgs_util.probes`; the ``--config`` file's
 ``probe_angles_deg`` / ``rotation`` likewise); a recording that carries none is analysed in the
-simulator's frame, and the report says so.
+simulator's frame, and the report says so. ``analyze --save-baseline B.json`` stores the per-machine
+baseline of a recording's first windows, ``--baseline B.json`` starts from a stored one
+(:mod:`hht_monitor_node.baseline`).
 """
 from __future__ import annotations
 
@@ -24,7 +26,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from hht_monitor_node.analyze_mcap import analyze_mcap, format_report
-from rotor_hht.cli_checks import MAX_REPEATS, deprecated_alias, input_file, int_arg, output_dir, positive_float_arg, read_config
+from rotor_hht.cli_checks import MAX_REPEATS, deprecated_alias, input_file, int_arg, output_dir, output_file, positive_float_arg, read_config
 from rotor_hht.cli_checks import error_exit as _error
 
 __all__ = ["register", "PAPER_FIGURES", "CASE_TITLES", "figure_title"]
@@ -88,6 +90,12 @@ def register(subparsers) -> None:
                         "and as the monitor node: estimated from the data of each window)")
     from rotor_hht.cli_import import add_probe_options
     add_probe_options(p)
+    p.add_argument("--baseline", default=None, metavar="B.json",
+                   help="a stored per-machine baseline (written by --save-baseline): every window reports its change "
+                        "from it from the first (default: learned from the first detector.baseline_windows decided "
+                        "windows; the --config file's baseline_file likewise)")
+    p.add_argument("--save-baseline", default=None, metavar="B.json",
+                   help="write the baseline this recording's first decided windows give (one recording only)")
     p.add_argument("--estimate-tn", action="store_true",
                    help="estimate the torsional natural frequency from each window even when --config gives one "
                         "(the default without --config)")
@@ -208,7 +216,33 @@ def _monitor_settings(args):
         revolutions = args.revolutions
     if args.torsional_hz is not None:
         tn, given = args.torsional_hz, True
+    if getattr(args, "baseline", None) is not None:
+        from dataclasses import replace
+
+        from hht_monitor_node.baseline import load_baseline
+        from hht_monitor_node.detector import DetectorConfig
+        det = replace(det or DetectorConfig(), baseline=load_baseline(args.baseline, "--baseline"))
     return revolutions, tn, given, det
+
+
+def _save_baseline(args, report: dict) -> int:
+    """``--save-baseline``: write the report's baseline (0), or one error saying why there is none (2)."""
+    if not args.save_baseline:
+        return 0
+    from hht_monitor_node.baseline import Baseline, save_baseline
+    b = report.get("baseline") or {}
+    if b.get("state") != "ready":
+        return _error(f"--save-baseline = {args.save_baseline!r}: no baseline to store (the detector's baseline is "
+                      f"{b.get('state', 'absent')}): allowed a recording with at least detector.baseline_windows "
+                      "decided windows (the analysis itself is written)")
+    try:
+        path = save_baseline(Baseline.from_dict(b), args.save_baseline)
+    except OSError as exc:
+        return _error(f"--save-baseline = {args.save_baseline!r} cannot be written ({exc.strerror or exc}): "
+                      "allowed a writable file path")
+    if not args.json:
+        print(f"wrote the baseline ({b['windows']} windows, mode {b['mode']}) to {path}")
+    return 0
 
 
 def _probe_overrides(args, angles=None, rotation=None) -> tuple:
@@ -266,12 +300,20 @@ def _cmd_analyze(args) -> int:
     from rotor_hht.studies.archive import is_archive
     angles, rotation = probe_options(args)            # bad options before anything is written
     if is_archive(args.file):
+        if args.save_baseline:
+            return _error(f"--save-baseline = {args.save_baseline!r} with an archive ({args.file!r}): allowed with one "
+                          "recording (each file of an archive may be another machine)")
         return _cmd_analyze_archive(args, angles, rotation)
+    if args.save_baseline:
+        output_file(args.save_baseline, "--save-baseline", (".json",))
     src = Path(args.file)
     is_mcap = src.suffix.lower() == ".mcap" or src.is_dir()
     input_file(src, "FILE", allow_dir=is_mcap)
     output_dir(args.out_dir, "--out-dir")
-    revolutions, tn, _tn_given, det = _monitor_settings(args)
+    try:
+        revolutions, tn, _tn_given, det = _monitor_settings(args)
+    except ValueError as exc:                    # a stored baseline that cannot be used
+        return _error(str(exc))
     if args.estimate_tn:
         tn = None                                # estimated from the data, as the node does
     angles, rotation = _probe_overrides(args, angles, rotation)
@@ -302,7 +344,7 @@ def _cmd_analyze(args) -> int:
         for n in sorted(notes):
             print(f"note: {n}")
         print(f"wrote {Path(args.out_dir) / 'analysis.json'}")
-    return 0
+    return _save_baseline(args, report)
 
 
 def _cmd_bench(args) -> int:
@@ -344,8 +386,9 @@ def cmd_analyze_mcap(args, revolutions: int = 4, torsional_hz: float | None = No
     else:
         print(format_report(rep))
         print(f"wrote {Path(args.out_dir) / 'analysis.json'}")
+    rc = _save_baseline(args, rep)
     if rep["truncated"]:
         print(f"rotor-hht analyze: {rep['source']} is truncated ({rep['stop_reason']}); analysed its complete "
               "part", file=sys.stderr)
-        return 1
-    return 0
+        return rc or 1
+    return rc

@@ -7,7 +7,7 @@ prints every parameter at its default) or as the bare mapping of parameters. Nes
 mappings are joined by dots (``detector: {rub_rule: {threshold: 2}}`` is
 ``detector.rub_rule.threshold``). Offline analysis uses ``revolutions``, ``torsional_hz``
 (0: estimated per window), ``probe_angles_deg`` and ``rotation`` (the probe geometry, over the
-recording's own) and every ``detector.*`` parameter; the node's publishing and
+recording's own), ``baseline_file`` (a stored per-machine baseline) and every ``detector.*`` parameter; the node's publishing and
 recording parameters and ``channel_mode`` are accepted and have no effect offline (the
 analysis uses the channels the file has: leave a column out to analyse without it). An unknown name, a value of
 the wrong type or outside its range is one error naming it.
@@ -21,7 +21,7 @@ from rotor_hht.cli_checks import CliError, input_file
 __all__ = ["load_monitor_params", "OFFLINE_PARAMS"]
 
 #: the parameters that change an offline analysis
-OFFLINE_PARAMS = ("revolutions", "torsional_hz", "probe_angles_deg", "rotation")
+OFFLINE_PARAMS = ("revolutions", "torsional_hz", "probe_angles_deg", "rotation", "baseline_file")
 _NODE_KEYS = ("/**", "hht_monitor_node", "/hht_monitor_node", "hht_monitor", "/hht_monitor")
 
 
