@@ -62,6 +62,7 @@ from msgs_util.chunk import Chunk, unpack_chunk
 from msgs_util.probes import ProbeGeometry
 from msgs_util.stream_check import StreamChecker
 
+from .angle_unwrap import step_median, unwrap_in_place
 from .arrays import arrays_to_chunks
 from .detector import Detector, DetectorConfig, InvalidWindow
 from .features import compute_features
@@ -264,6 +265,8 @@ class MonitorPipeline:
     def _unwrap(self, raw: np.ndarray, idx0: int, fs: float) -> np.ndarray:
         """Unwrapped angle of each sample (NaN stays NaN); tracks the offset across chunks and gaps."""
         a = raw.astype(np.float64, copy=True)
+        if a.size and np.isfinite(a).all():
+            return self._unwrap_finite(a, idx0)
         ok = np.isfinite(a)
         if not ok.any():
             return a
@@ -292,6 +295,22 @@ class MonitorPipeline:
         self._last_index = idx0 + last
         return a
 
+    def _unwrap_finite(self, a: np.ndarray, idx0: int) -> np.ndarray:
+        """:meth:`_unwrap` of a chunk whose angles are all finite (compiled: :mod:`.angle_unwrap`), in place."""
+        med = step_median(a)
+        if med > 0:
+            self._step = float(med)
+        if self._last_angle is not None:
+            n_adv = idx0 - self._last_index
+            step = self._step if self._step else 0.0
+            expected = self._last_angle + n_adv * step
+            guess = float(a[0]) + self._offset
+            self._offset += 360.0 * round((expected - guess) / 360.0) if abs(expected - guess) > 180.0 else 0.0
+        self._offset += unwrap_in_place(a, self._offset)
+        self._last_angle = float(a[-1])
+        self._last_index = idx0 + a.size - 1
+        return a
+
     def _process(self, angle: np.ndarray, sig: np.ndarray, idx0: int, t0: float, fs: float, out: list,
                  roles: tuple) -> None:
         n = angle.size
@@ -299,7 +318,8 @@ class MonitorPipeline:
             k_all = np.floor(angle / self.window_deg + _EPS)
         # samples with an unknown angle belong to the window of the previous sample
         known = np.isfinite(k_all)
-        if not known.all():
+        known_all = bool(known.all())
+        if not known_all:
             self._event("nan", idx0 + int(np.argmax(~known)), int((~known).sum()), "shaft angle not finite")
             fill = self._win.k if self._win is not None else (k_all[known][0] if known.any() else None)
             if fill is None:
@@ -307,9 +327,11 @@ class MonitorPipeline:
             idx = np.where(known, np.arange(n), 0)
             np.maximum.accumulate(idx, out=idx)
             k_all = np.where(known[idx], k_all[idx], fill)
-        bad_sig = ~np.all(np.isfinite(sig), axis=1) | ~known
-        nan_sig = ~np.all(np.isfinite(sig), axis=1)
-        if nan_sig.any():
+        if np.isfinite(sig).all():                         # the common case: no sample to taint a window
+            bad_sig = None if known_all else ~known
+        else:
+            nan_sig = ~np.all(np.isfinite(sig), axis=1)
+            bad_sig = nan_sig | ~known
             self._event("nan", idx0 + int(np.argmax(nan_sig)), int(nan_sig.sum()), "signal not finite")
         k_all = k_all.astype(np.int64)
         # runs of equal window index
@@ -338,14 +360,17 @@ class MonitorPipeline:
                 w.taint("fs_changed")
             if w.roles != roles:
                 w.taint("channels_changed")
-            if bad_sig[s:e].any():
+            if bad_sig is not None and bad_sig[s:e].any():
                 w.taint("nan")
             w.parts.append((angle[s:e], sig[s:e]))
             w.n += e - s
             w.last_index = int(idx0 + e - 1)
-            fin = angle[s:e][np.isfinite(angle[s:e])]
-            if fin.size:
-                w.last_angle = float(fin[-1])
+            if known_all:                                    # every angle finite
+                w.last_angle = float(angle[e - 1])
+            else:
+                fin = angle[s:e][np.isfinite(angle[s:e])]
+                if fin.size:
+                    w.last_angle = float(fin[-1])
             step = self._step if self._step else 1.0
             # finished when the next sample (one step on) falls in the next window
             if np.isfinite(w.last_angle) and w.last_angle + step >= (w.k + 1) * self.window_deg - 0.25 * step:
