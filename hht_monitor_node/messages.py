@@ -121,6 +121,19 @@ def header_fields(t_ns: int, frame_id: str = "") -> dict:
 
 def json_safe(obj: Any) -> Any:
     """``obj`` with numpy scalars / arrays as Python values and NaN / inf as None (strict JSON)."""
+    t = type(obj)                                   # the plain types first (most of a report), as below
+    if t is float:
+        return obj if math.isfinite(obj) else None
+    if t is str or t is int or t is bool or obj is None:
+        return obj
+    if t is dict:
+        return {k if type(k) is str else str(k): json_safe(v) for k, v in obj.items()}
+    if t is list or t is tuple:
+        return [json_safe(v) for v in obj]
+    return _json_safe_other(obj)
+
+
+def _json_safe_other(obj: Any) -> Any:
     if isinstance(obj, dict):
         return {str(k): json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
