@@ -127,10 +127,6 @@ def _normalise(x: np.ndarray) -> np.ndarray:
     return c / s
 
 
-def _is_flat(x: np.ndarray) -> bool:
-    return not np.any(_normalise(x))
-
-
 def _ratio(a: float, b: float) -> float:
     """a / b; NaN when b is not > 0 (undefined, never a silent 0)."""
     return float(a / b) if b > 0 and math.isfinite(a / b) else math.nan
@@ -268,19 +264,24 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     if n_rev < 3:
         fail("window", f"{n_rev} revolution(s)", "at least 3 whole revolutions (the order features need "
                                                    "bins between the half orders for the noise floor)")
+    norm = {}                                    # each channel normalised once: the flat test and the HHT
     for name, a in (("lateral_y", y), ("lateral_z", z)):
-        if a is not None and _is_flat(a):
-            fail(name, "a flat signal", "a lateral probe that measures the rotor (its variance is at the "
-                                         "rounding level of its offset)")
+        if a is not None:
+            norm[name] = _normalise(a)
+            if not np.any(norm[name]):
+                fail(name, "a flat signal", "a lateral probe that measures the rotor (its variance is at the "
+                                             "rounding level of its offset)")
+    if t is not None:
+        norm["torsional"] = _normalise(t)
     t_status = "absent" if t is None else (
-        "flat" if _is_flat(t) or float(np.std(t)) < cfg.torsional_floor_rad else "ok")
+        "flat" if not np.any(norm["torsional"]) or float(np.std(t)) < cfg.torsional_floor_rad else "ok")
     opts = dict(hht_options or {})
     hi = min(cfg.max_order, 0.4 * fs / f_rot)
     E = OrderBasis(theta, n_rev, int(np.floor(hi * n_rev + 1e-9)))
     lat = [y] + ([z] if z is not None else [])
-    hhts = {"lateral_y": hht(_normalise(y), fs, **opts)}
+    hhts = {"lateral_y": hht(norm["lateral_y"], fs, **opts)}
     if z is not None:
-        hhts["lateral_z"] = hht(_normalise(z), fs, **opts)
+        hhts["lateral_z"] = hht(norm["lateral_z"], fs, **opts)
     names = ["lateral_y"] + (["lateral_z"] if z is not None else [])
     feats: dict = {"f_rot_hz": f_rot, "fs_hz": fs, "n_rev": float(n_rev), "max_order": hi,
                    "channels": ",".join(names + (["torsional"] if t_status == "ok" else [])),
@@ -300,7 +301,7 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     feats["if1x_fluct"] = float(np.nanmax([feats.get("if1x_fluct_y", math.nan), feats.get("if1x_fluct_z", math.nan)])) \
         if np.isfinite([feats.get("if1x_fluct_y", math.nan), feats.get("if1x_fluct_z", math.nan)]).any() else math.nan
     if t_status == "ok":
-        hhts["torsional"] = hht(_normalise(t), fs, **opts)
+        hhts["torsional"] = hht(norm["torsional"], fs, **opts)
         tf, tn = _torsional_orders(t, theta, fs, f_rot, n_rev, hi, E, torsional_hz, cfg)
         feats.update(tf)
         feats.update(tn_features(hhts["torsional"], fs, f_rot, tn, float(n_rev), cfg))

@@ -97,8 +97,9 @@ def whirl_components(y, z, theta, orders) -> tuple[np.ndarray, np.ndarray]:
     """Forward and backward whirl components ``Q_{+k}``, ``Q_{-k}`` of the orbit ``y + j z``."""
     q = (np.asarray(y, float) - np.mean(y)) + 1j * (np.asarray(z, float) - np.mean(z))
     k = np.asarray(orders, dtype=np.float64)[:, None]
-    fwd = (np.exp(-1j * k * theta[None, :]) @ q) / q.size
-    bwd = (np.exp(1j * k * theta[None, :]) @ q) / q.size
+    e = np.exp(-1j * k * theta[None, :])          # exp(+j k theta) is its conjugate
+    fwd = (e @ q) / q.size
+    bwd = (np.conj(e) @ q) / q.size
     return fwd, bwd
 
 
