@@ -15,7 +15,6 @@ serial path's (tests/test_offline_parallel.py).
 from __future__ import annotations
 
 import copy
-import hashlib
 import time
 from collections import deque
 
@@ -35,21 +34,18 @@ class _Cut(ValueError):
     """Raised by the window cutter's features_fn: the window is recorded, not computed."""
 
 
-def _inputs_digest(args: tuple, kwargs: dict) -> bytes:
-    """Digest of every input of one compute_features call: the arrays' dtype, shape and bytes and
-    the other arguments' repr (exact for floats, the frozen configs and the HHT options)."""
-    h = hashlib.blake2b(digest_size=20)
-    arrays = (*args[:3], kwargs.get("shaft_angle_deg"))
-    for a in arrays:
+def _inputs_key(args: tuple, kwargs: dict) -> tuple:
+    """Every input of one compute_features call in comparable form: the arrays' dtype, shape and bytes
+    (C order) and the other arguments' repr (exact for floats, the frozen configs and the HHT options)."""
+    arrays = []
+    for a in (*args[:3], kwargs.get("shaft_angle_deg")):
         if a is None:
-            h.update(b"None;")
+            arrays.append(None)
             continue
         a = np.asarray(a)
-        h.update(f"{a.dtype.str}{a.shape};".encode())
-        h.update(np.ascontiguousarray(a).data)
+        arrays.append((a.dtype.str, a.shape, a.tobytes()))
     rest = sorted((k, v) for k, v in kwargs.items() if k != "shaft_angle_deg")
-    h.update(repr((args[3:], rest)).encode())
-    return h.digest()
+    return tuple(arrays), repr((args[3:], rest))
 
 
 def _pack_inputs(args: tuple, kwargs: dict) -> tuple:
@@ -92,7 +88,7 @@ class FeaturePool:
         self.precomputed = 0                   # windows whose features came from the pool
         self.broken = False
         self._cut: list = []                   # (args, kwargs) of the windows the cutter finished
-        self._inflight: deque = deque()        # (digest, future) in window order
+        self._inflight: deque = deque()        # (inputs key, future) in window order
         self._cutter = copy.deepcopy(pipeline)
         self._cutter.features_fn = self._record
         from concurrent.futures import ProcessPoolExecutor
@@ -114,7 +110,7 @@ class FeaturePool:
             except Exception:  # noqa: BLE001 - a broken pool: the pipeline computes
                 self.broken = True
                 break
-            self._inflight.append((_inputs_digest(args, kwargs), fut))
+            self._inflight.append((_inputs_key(args, kwargs), fut))
         self._cut.clear()
 
     @property
@@ -129,7 +125,7 @@ class FeaturePool:
 
     def features(self, *args, **kwargs):
         """The pipeline's ``features_fn``: the worker's result for these exact inputs, else computed here."""
-        key = _inputs_digest(args, kwargs)
+        key = _inputs_key(args, kwargs)
         for i, (d, fut) in enumerate(self._inflight):
             if d == key:
                 break
