@@ -136,9 +136,20 @@ class OrderSpectrum:
     measured_noise: float = float("nan")
     floor_min: float = 0.0
 
+    def __post_init__(self):      # bins k / n_rev, k = 1 .. (order_spectrum's): an order's bin is found by index
+        grid = np.arange(1, np.size(self.orders) + 1) / float(self.n_rev)
+        object.__setattr__(self, "_grid", bool(np.ndim(self.orders) == 1 and np.array_equal(self.orders, grid)))
+
     def at(self, order: float) -> float:
         """Power share at one order (0 when that order is not a bin)."""
-        i = np.flatnonzero(np.abs(self.orders - order) < 0.25 / self.n_rev)
+        tol, i = 0.25 / self.n_rev, -2
+        if self._grid and math.isfinite(order):         # at most one bin within tol: that of the nearest k
+            i = int(round(order * self.n_rev)) - 1
+            if 0 <= i < self.orders.size and abs(self.orders[i] - order) < tol:
+                return float(self.power[i])
+        if -1 <= i <= self.orders.size:
+            return 0.0
+        i = np.flatnonzero(np.abs(self.orders - order) < tol)
         return float(self.power[i[0]]) if i.size else 0.0
 
     def band(self, lo: float, hi: float, synchronous_only: bool = True) -> np.ndarray:
@@ -258,10 +269,15 @@ def keyphasor_orders(x, angle_deg, orders, n_rev: int) -> np.ndarray:
     """Complex components of ``x`` at ``orders`` (multiples of 1 / n_rev, over ``n_rev`` whole revolutions
     of the unwrapped keyphasor angle ``angle_deg``), phase on the keyphasor (theta = 0): the
     :class:`OrderBasis` projection on the angle from the first sample, turned by ``k theta_0``."""
-    a = np.asarray(angle_deg, dtype=np.float64)
-    bins = [int(round(k * n_rev)) for k in orders]
-    c = OrderBasis(np.deg2rad(a - a[0]), n_rev, max(bins)).coefficients(x)
-    return c[np.asarray(bins) - 1] * np.exp(-1j * np.asarray(orders, dtype=np.float64) * np.deg2rad(a[0]))
+    basis, rows, turn = _keyphasor_basis(angle_deg, orders, n_rev)
+    return basis.coefficients(x)[rows] * turn
+
+
+def _keyphasor_basis(angle_deg, orders, n_rev: int) -> tuple:
+    """:func:`keyphasor_orders`' OrderBasis, rows of ``orders`` and turn ``exp(-j k theta_0)`` (for many channels)."""
+    a, bins = np.asarray(angle_deg, dtype=np.float64), [int(round(k * n_rev)) for k in orders]
+    return (OrderBasis(np.deg2rad(a - a[0]), n_rev, max(bins)), np.asarray(bins) - 1,
+            np.exp(-1j * np.asarray(orders, dtype=np.float64) * np.deg2rad(a[0])))
 
 
 def window_orders(angle_deg, channels: dict, *, orders=DEFAULT_ORDERS, revolutions: int = 4) -> dict:
@@ -269,20 +285,21 @@ def window_orders(angle_deg, channels: dict, *, orders=DEFAULT_ORDERS, revolutio
     window), per channel: ``{channel: {"1X": {"amplitude": a, "phase_deg": p}, ...}}`` by
     :func:`keyphasor_orders` of the samples (the module notes: the features' projection); {} when the
     samples do not span that many revolutions."""
-    theta = unwrap_angle_deg(angle_deg)
-    revs = int(revolutions)
+    theta, revs = unwrap_angle_deg(angle_deg), int(revolutions)
     orders = tuple(float(k) for k in orders if abs(k * revs - round(k * revs)) < 1e-9)
     step = float(np.median(np.diff(theta)))
     r0 = math.ceil((theta[0] - 1.5 * step) / 360.0)            # a start within 1.5 samples of a revolution
     if not (step > 0 and orders and theta[-1] >= 360.0 * (r0 + revs) - 1.5 * step):
         return {}
     keep = (theta >= 360.0 * r0 - 0.5 * step) & (theta < 360.0 * (r0 + revs) - 0.5 * step)
+    every = bool(keep.all())                       # a pipeline window: all of it
+    basis, rows, turn = _keyphasor_basis(theta if every else theta[keep], orders, revs)
     out = {}
     for c, x in channels.items():
         a = np.asarray(x, dtype=np.float64)
-        if a.shape != theta.shape or not np.all(np.isfinite(a[keep])):
+        if a.shape != theta.shape or not np.all(np.isfinite(a if every else a[keep])):
             fail(c, f"array of shape {a.shape}", f"finite values, one per angle ({theta.size})")
-        X = keyphasor_orders(a[keep], theta[keep], orders, revs)
+        X = basis.coefficients(a if every else a[keep])[rows] * turn
         out[c] = {order_label(k): {"amplitude": float(abs(v)),
                                    "phase_deg": float((np.degrees(np.angle(v)) + 180.0) % 360.0 - 180.0)}
                   for k, v in zip(orders, X)}
