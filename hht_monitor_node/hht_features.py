@@ -24,7 +24,7 @@ def _moving_average(x: np.ndarray, m: int) -> np.ndarray:
         return x
     k = np.ones(m) / m
     pad = m // 2
-    xp = np.pad(x, (pad, m - 1 - pad), mode="edge")
+    xp = np.concatenate((np.full(pad, x[0]), x, np.full(m - 1 - pad, x[-1])))      # np.pad's "edge"
     return np.convolve(xp, k, mode="valid")
 
 
@@ -89,7 +89,7 @@ def if_fluct(r, f_rot: float, theta: np.ndarray, cfg: FeatureConfig) -> float:
     k = _imf_1x(r, f_rot)
     if k is None:
         return math.nan
-    m = r.interior
+    m = r.interior_index
     f = r.frequency[k, m]
     w = r.amplitude[k, m] ** 2
     ang = np.mod(np.rad2deg(theta[m]), 360.0)
@@ -114,7 +114,7 @@ def bursts(hhts: list, f_rot: float, fs: float, theta: np.ndarray, e1x: float, c
     m = hhts[0].interior
     if not (e1x > 0) or not np.any(m):
         return {k: (math.nan if k != "burst_angles_deg" else []) for k in out}
-    med = float(np.median(e[m]))
+    med = float(np.median(e[hhts[0].interior_index]))
     thr = max(cfg.burst_factor * med, cfg.burst_min_level * e1x)
     above = (e > thr) & m
     if not np.any(above):

@@ -54,6 +54,15 @@ class HHTResult:
         return e / total if total > 0 else np.zeros_like(e)
 
     @property
+    def interior_index(self):
+        """``interior`` as a slice when it is one run of samples (as :func:`interior_mask` makes it; indexing by it
+        takes the same samples without a copy), else the mask itself."""
+        idx = np.flatnonzero(self.interior)
+        if idx.size == 0:
+            return slice(0, 0)
+        return slice(int(idx[0]), int(idx[-1]) + 1) if idx[-1] - idx[0] + 1 == idx.size else self.interior
+
+    @property
     def mean_frequency(self) -> np.ndarray:
         """Energy-weighted mean IF of each IMF over the interior, Hz: sum a^2 f / sum a^2."""
         w = self.amplitude[:, self.interior] ** 2
