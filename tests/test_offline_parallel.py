@@ -151,3 +151,20 @@ def test_cli_workers_option(tmp_path, capsys):
     assert main(["analyze", str(BAGS[0]), "--out-dir", str(tmp_path), "--no-figures", "--workers", "0"]) == 2
     assert "workers = 0 is invalid: allowed an integer in [1, 64]" in capsys.readouterr().err
     assert main(["analyze", str(BAGS[0]), "--out-dir", str(tmp_path), "--no-figures", "--no-summary"]) == 0
+
+
+def _die(*_args):
+    import os
+    os._exit(3)                                                   # a worker killed mid-window
+
+
+@pytest.mark.skipif("fork" not in __import__("multiprocessing").get_all_start_methods(),
+                    reason="the workers inherit the patch only when forked")
+def test_a_worker_that_dies_leaves_the_serial_results(monkeypatch):
+    """Workers that end without answering: the pipeline computes those windows itself, with the serial result."""
+    import hht_monitor_node.feature_pool as fp
+    monkeypatch.setattr(fp, "_window_features", _die)             # the forked workers inherit it
+    serial = run_mcap(BAGS[0], workers=1)
+    parallel = run_mcap(BAGS[0], workers=2)
+    assert parallel.precomputed == 0 and len(parallel.results) == 12
+    _assert_same(serial, parallel)
