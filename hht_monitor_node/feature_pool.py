@@ -105,9 +105,10 @@ class FeaturePool:
 
     Each worker process has its own pipe and at most one window at a time (so neither side can block
     the other); the windows cut ahead wait here, in order, for a free worker. No thread in this process:
-    the caller's thread sends a window when a worker is free and reads each result when the pipeline
-    asks for it. ``worker_s`` (a dict the caller reads) gets, per precomputed result (keyed by ``id`` of
-    its features), the worker's compute time less the time waited for it here.
+    the caller's thread sends a window when a worker is free and reads each answer as soon as it is
+    there (looked for at every chunk cut) or when the pipeline asks for it. ``worker_s`` (a dict the
+    caller reads) gets, per precomputed result (keyed by ``id`` of its features), the worker's compute
+    time less the time waited for it here.
     """
 
     def __init__(self, pipeline, workers: int, worker_s: dict):
@@ -164,7 +165,7 @@ class FeaturePool:
             except Exception:  # noqa: BLE001 - a broken pool: the pipeline computes
                 self.broken = True
                 return
-            w.worker, self._busy[i] = i, w
+            w.worker, self._busy[i], w.job = i, w, None
 
     def _receive(self, w: _Window):
         """The answer for window ``w`` (sent), read from its worker (which is then free) unless read
