@@ -2,7 +2,8 @@
 
 * the modes computed block by block are eigenpairs of the whole first-order system, the same
   eigenvalues as its direct eigen-solution, and exactly zero on the other blocks;
-* a four-lane vector sum (_lanes) equals the scalar loop bit for bit;
+* a four-lane vector sum (_lanes) equals the scalar loop bit for bit, and so does the product by
+  blocks of rows that skips the zero terms;
 * the crack's exact nearest-cell test changes the mask at the same steps as a test of every cell
   at every step (an independent Python replay of the resultants).
 """
@@ -13,7 +14,7 @@ import pytest
 import scipy.linalg as sla
 from numba import njit
 
-from rotor_sim_node.model._lanes import lane_sum, lane_sum1
+from rotor_sim_node.model._lanes import BLOCK_LANES, lane_block_into, lane_sum, lane_sum1
 from rotor_sim_node.model.assembly import assemble
 from rotor_sim_node.model.config import preset
 from rotor_sim_node.model.modal_blocks import coordinate_blocks, dof_blocks, state_modes
@@ -117,6 +118,35 @@ def test_lane_sums_equal_the_scalar_loop_bitwise():
         assert np.array_equal(a, _scalar(init, cx, cy, u, v, base, lo, hi))
         assert np.array_equal(b, _scalar1(init, cx, u, base, lo, hi))
     assert np.array_equal(_lanes(init, cx, cy, u, v, 0, 5, 5)[0], init)     # no terms: the start values
+
+
+@njit
+def _block(cx, u, nb):
+    out = np.full(4 * BLOCK_LANES * nb, np.nan)
+    for k in range(nb):
+        lane_block_into(out, k, cx, u, u.shape[0])
+    return out
+
+
+def test_block_product_equals_the_scalar_loop_bitwise():
+    """rows of P u from +0, term by term in order (the reduced step's h = P f before the blocks): equal bit
+    for bit, with zero, signed-zero and tiny terms in u and a NaN that must propagate."""
+    rng = np.random.default_rng(11)
+    w, n, nb = 4 * BLOCK_LANES, 9, 2
+    P = rng.normal(size=(nb * w, n)) * 10.0 ** rng.integers(-12, 3, size=(nb * w, n))
+    P[:, 4] = 0.0
+    P[3, :] = -0.0
+    cx = np.ascontiguousarray(P.reshape(nb, w, n).transpose(0, 2, 1)).ravel()    # [block, term, row]
+    for u in (rng.normal(size=n), np.array([1.0, 0.0, -0.0, 2.0, 5.0, 0.0, 1e-300, -3.0, 0.0]),
+              np.zeros(n), np.array([0.0, 1.0, np.nan, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0])):
+        ref = np.zeros(nb * w)
+        for r in range(nb * w):                     # the straightforward loop the kernel replaced
+            for m in range(n):
+                if u[m] != 0.0:
+                    ref[r] += P[r, m] * u[m]
+        got = _block(cx, u, nb)
+        assert np.array_equal(got, ref, equal_nan=True)
+        assert np.array_equal(np.signbit(got), np.signbit(ref))
 
 
 def test_crack_mask_is_the_test_of_every_cell_at_every_step():

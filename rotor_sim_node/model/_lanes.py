@@ -11,7 +11,8 @@ the operations, in exactly the order, of the scalar loop ``a += cx * u - cy * v`
 (IEEE multiply, subtract, add; no fused multiply-add, no reassociation: fastmath
 stays off), so the result is bitwise that of the scalar code, four times fewer
 instructions. ``lane_sum1`` is the same without the second term
-(``init + sum cx u``). numba's loop vectoriser cannot do this by itself: each
+(``init + sum cx u``). ``lane_block_into`` is a product matrix x vector, BLOCK_LANES vectors
+of four rows at once (see there). numba's loop vectoriser cannot do this by itself: each
 lane is a reduction, which it may only vectorise with reassociation.
 
 Arguments: ``init``, ``cx``, ``cy`` contiguous float64 arrays holding the
@@ -27,7 +28,7 @@ import llvmlite.ir as ir
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["lane_sum", "lane_sum1"]
+__all__ = ["lane_sum", "lane_sum1", "lane_block_into", "BLOCK_LANES"]
 
 _F64 = ir.DoubleType()
 _V4 = ir.VectorType(_F64, 4)
@@ -104,3 +105,67 @@ def lane_sum1(typingctx, init, k, cx, u, base, lo, hi):
     """(init[4k+q] + sum_m cx[base+4m+q] u[m]) for q = 0..3 (module docstring)."""
     sig = types.UniTuple(types.float64, 4)(init, k, cx, u, base, lo, hi)
     return sig, lambda context, builder, s, args: _build(context, builder, s, args, False)
+
+
+#: vectors of four rows that lane_block_into keeps in registers at once
+BLOCK_LANES = 6
+
+
+def _build_block(context, builder, sig, args):
+    out_a, k_v, cx_a, u_a, n_v = args
+    aty = sig.args
+    pout, pcx, pu = (_data(context, builder, aty[i], args[i]) for i in (0, 2, 3))
+    k = _as_i64(builder, k_v)
+    n = _as_i64(builder, n_v)
+    w = 4 * BLOCK_LANES
+    base = builder.mul(builder.mul(k, n), ir.Constant(_I64, w))
+    zero = ir.Constant(_V4, [0.0] * 4)
+    pre = builder.block
+    head = builder.append_basic_block("block_head")
+    body = builder.append_basic_block("block_body")
+    term = builder.append_basic_block("block_term")
+    latch = builder.append_basic_block("block_latch")
+    done = builder.append_basic_block("block_done")
+    builder.branch(head)
+    builder.position_at_end(head)
+    m = builder.phi(_I64)
+    m.add_incoming(ir.Constant(_I64, 0), pre)
+    accs = []
+    for _ in range(BLOCK_LANES):
+        a = builder.phi(_V4)
+        a.add_incoming(zero, pre)
+        accs.append(a)
+    builder.cbranch(builder.icmp_unsigned("<", m, n), body, done)
+    builder.position_at_end(body)
+    um = builder.load(builder.gep(pu, [m]))
+    builder.cbranch(builder.fcmp_unordered("!=", um, ir.Constant(_F64, 0.0)), term, latch)
+    builder.position_at_end(term)
+    us = _splat(builder, um)
+    off = builder.add(base, builder.mul(m, ir.Constant(_I64, w)))
+    new = [builder.fadd(a, builder.fmul(_load4(builder, pcx, builder.add(off, ir.Constant(_I64, 4 * j))), us))
+           for j, a in enumerate(accs)]
+    builder.branch(latch)
+    builder.position_at_end(latch)
+    for a, b in zip(accs, new):
+        p = builder.phi(_V4)
+        p.add_incoming(a, body)
+        p.add_incoming(b, term)
+        a.add_incoming(p, latch)
+    m.add_incoming(builder.add(m, ir.Constant(_I64, 1)), latch)
+    builder.branch(head)
+    builder.position_at_end(done)
+    for j, a in enumerate(accs):
+        dst = builder.gep(pout, [builder.add(builder.mul(k, ir.Constant(_I64, w)), ir.Constant(_I64, 4 * j))])
+        builder.store(a, builder.bitcast(dst, _V4.as_pointer()), align=8)
+    return context.get_dummy_value()
+
+
+@intrinsic
+def lane_block_into(typingctx, out, k, cx, u, n):
+    """out[w k + r] = sum over m < n with u[m] != 0 of cx[w (k n + m) + r] u[m], r < w = 4 BLOCK_LANES,
+    each a sum from +0 in the order of m: rows w k .. w k + w - 1 of the product of a matrix
+    (columns m, stored w rows by w rows: ``cx`` = [block k, column m, row r] flattened) by ``u``, kept
+    as BLOCK_LANES vectors in registers and stored as vectors at the end. A term with u[m] = 0 would
+    add a signed zero, which leaves such a sum unchanged, so skipping it is bitwise the same."""
+    sig = types.none(out, k, cx, u, n)
+    return sig, _build_block

@@ -17,21 +17,22 @@ from collections import namedtuple
 from numba import njit
 
 from ._kernels import constant_speed
-from ._lanes import lane_sum, lane_sum1
+from ._lanes import BLOCK_LANES, lane_block_into, lane_sum, lane_sum1
 
 __all__ = ["Reduced", "run_reduced"]
 
 #: The reduced model (newmark.ReducedIntegrator). ``dt``; the modal state ``zr``, ``zi``; the step
-#: constants ``Ar``, ``Ai``, ``Br``, ``Bi``; ``PjT`` = [Re P^T | Im P^T] (nl x 2 nm); ``XrT``, ``XiT``
+#: constants ``Ar``, ``Ai``, ``Br``, ``Bi``; ``Pg``: [Re P | Im P] (2 nm x nl) in blocks of 4 BLOCK_LANES rows
+#: (flattened [block, local, row], the last block padded with zero rows: _lanes.lane_block_into); ``XrT``, ``XiT``
 #: [local, mode] and ``qs``, ``Rres`` for the sample output; the prediction schedule of
 #: newmark._prediction_groups: ``gmeta`` rows [size, mode lo, mode hi, 0] and ``gc`` the coordinates
 #: of each group of up to four local coordinates of one block of modal_blocks (uint64), their
 #: coefficients lane by lane ``gq`` = qs, ``grr`` = Rres by force, ``gx``/``gy`` = Re/Im X by mode
 #: (flattened [group, term, lane]), the disc velocities ``vsched`` = [nv, mode lo, mode hi] with
 #: ``vx``/``vy`` lane by lane, ``zero4``; the last two local forces ``fprev`` (2 x nl); g = P f of the
-#: last step ``gr``, ``gi``; scratch ``pr``, ``pi`` (the predicted z*), ``hh`` (2 nm) with its halves
-#: ``hr``, ``hi`` (views of it).
-Reduced = namedtuple("Reduced", "dt zr zi Ar Ai Br Bi PjT XrT XiT qs Rres gmeta gc gq grr gx gy vsched vx vy zero4 "
+#: last step ``gr``, ``gi``; scratch ``pr``, ``pi`` (the predicted z*), ``hh`` (2 nm, padded like ``Pg``) with
+#: its halves ``hr``, ``hi`` (views of it).
+Reduced = namedtuple("Reduced", "dt zr zi Ar Ai Br Bi Pg XrT XiT qs Rres gmeta gc gq grr gx gy vsched vx vy zero4 "
                                 "fprev gr gi pr pi hh hr hi")
 
 
@@ -84,18 +85,16 @@ def predict_reduced(m, lf):
 @njit(cache=True, inline="always", error_model="numpy")
 def correct_reduced(m, lf):
     """h = P f (real and imaginary parts as one row of 2 nm), z_{n+1} = A z + B (g + h), g = h, and
-    the linear extrapolation of the local forces to t_{n+2}."""
+    the linear extrapolation of the local forces to t_{n+2}.
+
+    h by blocks of rows as vectors in registers (_lanes.lane_block_into), each sum from +0 over the
+    nonzero local forces in order, as the scalar loop ``hh[mo] += P[mo, i] f_i`` over i (bitwise)."""
     zr, zi, Ar, Ai, Br, Bi, gr, gi, hh, hr, hi = m.zr, m.zi, m.Ar, m.Ai, m.Br, m.Bi, m.gr, m.gi, m.hh, m.hr, m.hi
-    fl, fprev, PjT = lf.fl, m.fprev, m.PjT
+    fl, fprev = lf.fl, m.fprev
     nm = zr.shape[0]
     nl = fl.shape[0]
-    for mo in range(2 * nm):
-        hh[mo] = 0.0
-    for i in range(nl):
-        f = fl[i]
-        if f != 0.0:
-            for mo in range(2 * nm):
-                hh[mo] += PjT[i, mo] * f
+    for k in range(hh.shape[0] // (4 * BLOCK_LANES)):
+        lane_block_into(hh, k, m.Pg, fl, nl)
     for mo in range(nm):
         sr = gr[mo] + hr[mo]
         si = gi[mo] + hi[mo]

@@ -21,6 +21,7 @@ import numpy as np
 from . import _kernels as kr
 from ._crack_force import copy_crack, crack_state, no_crack
 from ._dense_kernels import Dense, run_dense
+from ._lanes import BLOCK_LANES
 from ._records import new_record, record_array
 from ._reduced_kernels import Reduced, run_reduced
 from .assembly import TX, RotorSystem, V, W, assemble
@@ -370,7 +371,16 @@ class ReducedIntegrator(_Base):
         self.PjT = c(np.hstack([self.PrT, self.PiT]))                      # (nl, 2 nm): the kernel's form
         self.XrT, self.XiT = c((wgt[:, None] * Xq).real.T), c((wgt[:, None] * Xq).imag.T)
         self.VrT, self.ViT = c((wgt[:, None] * Xv).real.T), c((wgt[:, None] * Xv).imag.T)
-        self.mw = np.zeros((6, len(self.keep)))
+        nm = len(self.keep)
+        w = 4 * BLOCK_LANES                                                 # rows of P per block (the kernel's)
+        nb = -(-2 * nm // w)
+        pg = np.zeros((nb, lf.n, w))
+        for k in range(nb):
+            cols = self.PjT[:, w * k:w * (k + 1)]
+            pg[k, :, :cols.shape[1]] = cols
+        self.Pg = pg.ravel()
+        self.mw = np.zeros((2, nm))                                         # pr, pi
+        self.hh = np.zeros(w * nb)                                          # h = P f: [hr | hi | padding]
         self.qs = Lam @ self.q_static
         self.groups = _prediction_groups(cblk, mblk, *lf.n_state, self.qs, self.Rres, wgt[:, None] * Xq,
                                          wgt[:, None] * Xv)
@@ -396,10 +406,10 @@ class ReducedIntegrator(_Base):
         out = np.zeros((n_samples, len(OUT_CHANNELS)))
         lf = self.lf
         t_start = self.t
-        mw = self.mw
-        m = Reduced(self.dt, self.zr, self.zi, self.Ar, self.Ai, self.Br, self.Bi, self.PjT, self.XrT, self.XiT,
-                    self.qs, self.Rres, *self.groups, self.fprev, self.gr, self.gi, mw[0], mw[1], mw[2:4].ravel(),
-                    mw[2], mw[3])
+        mw, hh, nm = self.mw, self.hh, len(self.keep)
+        m = Reduced(self.dt, self.zr, self.zi, self.Ar, self.Ai, self.Br, self.Bi, self.Pg, self.XrT, self.XiT,
+                    self.qs, self.Rres, *self.groups, self.fprev, self.gr, self.gi, mw[0], mw[1], hh, hh[:nm],
+                    hh[nm:2 * nm])
         bad = self._run(n_samples, self.spd, self.t, m, lf.kernel_args, out, self.out_limit)
         self.t = t_start + n_samples * self.spd * self.dt
         self._check(bad, out, t_start)
