@@ -3,7 +3,7 @@
 * the modes computed block by block are eigenpairs of the whole first-order system, the same
   eigenvalues as its direct eigen-solution, and exactly zero on the other blocks;
 * a four-lane vector sum (_lanes) equals the scalar loop bit for bit, and so does the product by
-  blocks of rows that skips the zero terms;
+  blocks of rows that skips the zero terms, and the crack's twelve six-term sums;
 * the crack's exact nearest-cell test changes the mask at the same steps as a test of every cell
   at every step (an independent Python replay of the resultants).
 """
@@ -14,7 +14,7 @@ import pytest
 import scipy.linalg as sla
 from numba import njit
 
-from rotor_sim_node.model._lanes import BLOCK_LANES, lane_block_into, lane_sum, lane_sum1
+from rotor_sim_node.model._lanes import BLOCK_LANES, lane_block_into, lane_dot12, lane_sum, lane_sum1
 from rotor_sim_node.model.assembly import assemble
 from rotor_sim_node.model.config import preset
 from rotor_sim_node.model.modal_blocks import coordinate_blocks, dof_blocks, state_modes
@@ -146,6 +146,26 @@ def test_block_product_equals_the_scalar_loop_bitwise():
                     ref[r] += P[r, m] * u[m]
         got = _block(cx, u, nb)
         assert np.array_equal(got, ref, equal_nan=True)
+        assert np.array_equal(np.signbit(got), np.signbit(ref))
+
+
+@njit
+def _dot12(cx, d):
+    return np.array(lane_dot12(cx, d[0], d[1], d[2], d[3], d[4], d[5]))
+
+
+def test_twelve_sums_equal_the_written_out_expression_bitwise():
+    """r_0 d0 + r_1 d1 + ... + r_5 d5 left to right per row (the crack force's expression), signed zeros kept."""
+    rng = np.random.default_rng(5)
+    R = rng.normal(size=(12, 6)) * 10.0 ** rng.integers(-9, 9, size=(12, 6))
+    R[3] = -0.0
+    R[5, 0] = 0.0
+    cx = np.ascontiguousarray(R.T).ravel()                  # [term, row]
+    for d in (rng.normal(size=6) * 1e-5, np.array([-0.0, 0.0, -0.0, 0.0, -0.0, 0.0])):
+        ref = np.array([R[r, 0] * d[0] + R[r, 1] * d[1] + R[r, 2] * d[2] + R[r, 3] * d[3] + R[r, 4] * d[4]
+                        + R[r, 5] * d[5] for r in range(12)])
+        got = _dot12(cx, d)
+        assert np.array_equal(got, ref)
         assert np.array_equal(np.signbit(got), np.signbit(ref))
 
 

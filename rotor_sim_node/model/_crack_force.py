@@ -14,10 +14,11 @@ import numpy as np
 from numba import njit
 
 from ._crack_kernels import compliance_from_sums, compliance_sums, delta_flexibility, open_fraction
+from ._lanes import lane_dot12
 from ._records import new_record, record_array, record_dtype
 
 __all__ = ["CRACK", "BLOCK", "CrackState", "crack_state", "no_crack", "copy_crack", "crack_force",
-           "resultant_rows", "CELLS_PER_BLOCK", "RESUM_EVERY"]
+           "resultant_rows", "fill_lanes", "CELLS_PER_BLOCK", "RESUM_EVERY"]
 
 #: the crack's scalars: the orientation (cos, sin) of the crack frame at shaft angle 0, the crack's
 #: distance x from node 1 (m), the open area fraction, the global margin about the resultants
@@ -37,9 +38,10 @@ RESUM_EVERY = 256
 #: ``coef_mz`` (the K_I sign test), ``area_weight``, ``margin_weight`` = 1 / (1 + |coef_my| + |coef_mz|),
 #: ``ccell`` (nc x 11, compliance entries, crack.C_INDEX order), ``mask`` (open cells, np.bool_);
 #: ``g0``, ``h0`` = G0, G0^-1; ``work`` (4 x 6 x 6) scratch; ``sums`` (11): the open cells' ccell sums;
-#: ``blocks``: BLOCK records.
+#: ``blocks``: BLOCK records; ``lanes`` (72): ``rows`` and ``dh`` by column as crack_force reads them
+#: (fill_lanes).
 CrackState = namedtuple("CrackState", "p rows dh coef_my coef_mz area_weight margin_weight ccell mask g0 h0 "
-                                      "work sums blocks")
+                                      "work sums blocks lanes")
 
 
 def crack_state(tables, orientation_rad: float) -> CrackState:
@@ -52,14 +54,17 @@ def crack_state(tables, orientation_rad: float) -> CrackState:
     blocks["m1"] = -1.0
     rows = np.zeros((3, 6))
     resultant_rows(t.h0, t.x, rows)
+    dh = np.zeros((6, 6))
+    lanes = np.zeros(72)
+    fill_lanes(rows, dh, lanes)
     return CrackState(
         p=record_array(new_record(CRACK, cos_orient=math.cos(orientation_rad), sin_orient=math.sin(orientation_rad),
                                   x=t.x, margin=-1.0)),
-        rows=rows, dh=np.zeros((6, 6)), coef_my=np.array(t.coef_my, dtype=f), coef_mz=np.array(t.coef_mz, dtype=f),
+        rows=rows, dh=dh, coef_my=np.array(t.coef_my, dtype=f), coef_mz=np.array(t.coef_mz, dtype=f),
         area_weight=np.array(t.area_weight, dtype=f),
         margin_weight=1.0 / (1.0 + np.abs(t.coef_my) + np.abs(t.coef_mz)),
         ccell=np.array(t.ccell, dtype=f, order="C"), mask=t.closed_mask(), g0=np.array(t.g0, dtype=f),
-        h0=np.array(t.h0, dtype=f), work=np.zeros((4, 6, 6)), sums=np.zeros(11), blocks=blocks)
+        h0=np.array(t.h0, dtype=f), work=np.zeros((4, 6, 6)), sums=np.zeros(11), blocks=blocks, lanes=lanes)
 
 
 def no_crack() -> CrackState:
@@ -68,7 +73,7 @@ def no_crack() -> CrackState:
     return CrackState(p=record_array(new_record(CRACK)), rows=np.zeros((3, 6)), dh=np.zeros((6, 6)), coef_my=z1, coef_mz=z1,
                       area_weight=z1, margin_weight=z1, ccell=np.zeros((1, 11)), mask=np.zeros(1, dtype=np.bool_),
                       g0=np.eye(6), h0=np.eye(6), work=np.zeros((4, 6, 6)), sums=np.zeros(11),
-                      blocks=np.zeros(1, dtype=BLOCK))
+                      blocks=np.zeros(1, dtype=BLOCK), lanes=np.zeros(72))
 
 
 def copy_crack(dst: CrackState, src: CrackState) -> None:
@@ -77,6 +82,7 @@ def copy_crack(dst: CrackState, src: CrackState) -> None:
     dst.mask[:] = src.mask
     dst.rows[:] = src.rows
     dst.dh[:] = src.dh
+    dst.lanes[:] = src.lanes
     dst.p[0].open = src.p[0].open
     dst.p[0].margin = -1.0
 
@@ -89,6 +95,20 @@ def resultant_rows(gi, x, out):
         out[0, j] = -gi[0, j]
         out[1, j] = -(gi[4, j] + x * gi[2, j])
         out[2, j] = -(gi[5, j] - x * gi[1, j])
+
+
+@njit(cache=True, error_model="numpy")
+def fill_lanes(rows, dh, lanes):
+    """lanes[12 j + r] = column j of the 12 rows [N, My, Mz (rows), 0, dH_0 .. dH_5, 0, 0] that crack_force
+    multiplies by the deformations (_lanes.lane_dot12)."""
+    for j in range(6):
+        for a in range(3):
+            lanes[12 * j + a] = rows[a, j]
+        lanes[12 * j + 3] = 0.0
+        for i in range(6):
+            lanes[12 * j + 4 + i] = dh[i, j]
+        lanes[12 * j + 10] = 0.0
+        lanes[12 * j + 11] = 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -118,22 +138,24 @@ def crack_force(c0, s0, ql, fl, cr):
     d3 = ql[5]
     d4 = c * ql[6] + s * ql[7]
     d5 = -s * ql[6] + c * ql[7]
-    r = cr.rows                # (N, My, Mz) = rows R6 delta (resultant_rows)
-    N = r[0, 0] * d0 + r[0, 1] * d1 + r[0, 2] * d2 + r[0, 3] * d3 + r[0, 4] * d4 + r[0, 5] * d5
-    My = r[1, 0] * d0 + r[1, 1] * d1 + r[1, 2] * d2 + r[1, 3] * d3 + r[1, 4] * d4 + r[1, 5] * d5
-    Mz = r[2, 0] * d0 + r[2, 1] * d1 + r[2, 2] * d2 + r[2, 3] * d3 + r[2, 4] * d4 + r[2, 5] * d5
+    # (N, My, Mz) = rows R6 delta (resultant_rows) and dH R6 delta, each row's sum r_0 d0 + r_1 d1 + ...
+    # left to right, three vectors of four rows at once (cr.lanes, fill_lanes)
+    v = lane_dot12(cr.lanes, d0, d1, d2, d3, d4, d5)
+    N = v[0]
+    My = v[1]
+    Mz = v[2]
     moved = max(abs(N - p.n0), max(abs(My - p.my0), abs(Mz - p.mz0)))
     js = p.jstar               # the cell nearest its flip: tested exactly, every step
     vs = N + cr.coef_my[js] * My + cr.coef_mz[js] * Mz
     if not (moved < p.margin) or (vs > 0.0) != cr.mask[js]:
         _crack_retest(N, My, Mz, cr)
-    h = cr.dh
-    f0 = -(h[0, 0] * d0 + h[0, 1] * d1 + h[0, 2] * d2 + h[0, 3] * d3 + h[0, 4] * d4 + h[0, 5] * d5)
-    f1 = -(h[1, 0] * d0 + h[1, 1] * d1 + h[1, 2] * d2 + h[1, 3] * d3 + h[1, 4] * d4 + h[1, 5] * d5)
-    f2 = -(h[2, 0] * d0 + h[2, 1] * d1 + h[2, 2] * d2 + h[2, 3] * d3 + h[2, 4] * d4 + h[2, 5] * d5)
-    f3 = -(h[3, 0] * d0 + h[3, 1] * d1 + h[3, 2] * d2 + h[3, 3] * d3 + h[3, 4] * d4 + h[3, 5] * d5)
-    f4 = -(h[4, 0] * d0 + h[4, 1] * d1 + h[4, 2] * d2 + h[4, 3] * d3 + h[4, 4] * d4 + h[4, 5] * d5)
-    f5 = -(h[5, 0] * d0 + h[5, 1] * d1 + h[5, 2] * d2 + h[5, 3] * d3 + h[5, 4] * d4 + h[5, 5] * d5)
+        v = lane_dot12(cr.lanes, d0, d1, d2, d3, d4, d5)     # dH of the new mask
+    f0 = -v[4]
+    f1 = -v[5]
+    f2 = -v[6]
+    f3 = -v[7]
+    f4 = -v[8]
+    f5 = -v[9]
     fl[2] += f0
     fl[3] += c * f1 - s * f2
     fl[4] += s * f1 + c * f2
@@ -232,3 +254,4 @@ def _crack_retest(N, My, Mz, cr):
             for j in range(6):
                 cr.dh[i, j] = work[0, i, j]
         resultant_rows(work[3], p.x, cr.rows)
+        fill_lanes(cr.rows, cr.dh, cr.lanes)

@@ -12,7 +12,8 @@ the operations, in exactly the order, of the scalar loop ``a += cx * u - cy * v`
 stays off), so the result is bitwise that of the scalar code, four times fewer
 instructions. ``lane_sum1`` is the same without the second term
 (``init + sum cx u``). ``lane_block_into`` is a product matrix x vector, BLOCK_LANES vectors
-of four rows at once (see there). numba's loop vectoriser cannot do this by itself: each
+of four rows at once (see there); ``lane_dot12`` twelve sums of six terms (the crack's resultants and
+pseudo-force). numba's loop vectoriser cannot do this by itself: each
 lane is a reduction, which it may only vectorise with reassociation.
 
 Arguments: ``init``, ``cx``, ``cy`` contiguous float64 arrays holding the
@@ -28,7 +29,7 @@ import llvmlite.ir as ir
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["lane_sum", "lane_sum1", "lane_block_into", "BLOCK_LANES"]
+__all__ = ["lane_sum", "lane_sum1", "lane_block_into", "BLOCK_LANES", "lane_dot12"]
 
 _F64 = ir.DoubleType()
 _V4 = ir.VectorType(_F64, 4)
@@ -169,3 +170,23 @@ def lane_block_into(typingctx, out, k, cx, u, n):
     add a signed zero, which leaves such a sum unchanged, so skipping it is bitwise the same."""
     sig = types.none(out, k, cx, u, n)
     return sig, _build_block
+
+
+def _build_dot12(context, builder, sig, args):
+    pcx = _data(context, builder, sig.args[0], args[0])
+    accs = None
+    for j, u in enumerate(args[1:]):
+        us = _splat(builder, u)
+        terms = [builder.fmul(_load4(builder, pcx, ir.Constant(_I64, 12 * j + 4 * a)), us) for a in range(3)]
+        accs = terms if accs is None else [builder.fadd(x, t) for x, t in zip(accs, terms)]
+    vals = [builder.extract_element(a, ir.Constant(_I32, q)) for a in accs for q in range(4)]
+    return context.make_tuple(builder, sig.return_type, vals)
+
+
+@intrinsic
+def lane_dot12(typingctx, cx, u0, u1, u2, u3, u4, u5):
+    """The twelve sums cx[r] u0 + cx[12 + r] u1 + ... + cx[60 + r] u5, r < 12, left to right (the first
+    product starts each sum, as in the written-out expression), as three vectors of four; ``cx`` is
+    [term, row] flattened (72 values)."""
+    sig = types.UniTuple(types.float64, 12)(cx, u0, u1, u2, u3, u4, u5)
+    return sig, _build_dot12
