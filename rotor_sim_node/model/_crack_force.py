@@ -87,7 +87,7 @@ def copy_crack(dst: CrackState, src: CrackState) -> None:
     dst.p[0].margin = -1.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def resultant_rows(gi, x, out):
     """out (3 x 6) = the rows of (N, My, Mz) = -B(x) G^-1 delta: -G^-1_0, -(G^-1_4 + x G^-1_2),
     -(G^-1_5 - x G^-1_1) (spec §1.4; S = -B(x) P, P = G^-1 delta). ``gi`` = G^-1 (6 x 6)."""
@@ -97,7 +97,7 @@ def resultant_rows(gi, x, out):
         out[2, j] = -(gi[5, j] - x * gi[1, j])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def fill_lanes(rows, dh, lanes):
     """lanes[12 j + r] = column j of the 12 rows [N, My, Mz (rows), 0, dH_0 .. dH_5, 0, 0] that crack_force
     multiplies by the deformations (_lanes.lane_dot12)."""

@@ -6,7 +6,9 @@ kernels read are built once by :class:`rotor_sim_node.model.crack.CrackTables`.
 
 Conventions (all kernels)
 -------------------------
-* ``@njit(cache=True)``, fastmath off. Arguments are float64 arrays (C-contiguous),
+* ``@njit(cache=True)``, fastmath off; the ones the time loop calls (compliance sums, open fraction,
+  flexibility) without numba's reference counting (``_nrt=False``: it would count every view of
+  ``work`` with an atomic increment and decrement, about a tenth of a rebuild). Arguments are float64 arrays (C-contiguous),
   float64 scalars, and the open/closed mask, a 1-D ``np.bool_`` array with one
   entry per *cell* (a strip for ``breathing="front"``, a (strip, alpha-node) pair
   for ``"grid"``, cell index ``j * n_alpha + g``). No allocation: results go into
@@ -54,7 +56,7 @@ def crack_mask(N, My, Mz, coef_my, coef_mz, mask):
     return changed
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def open_fraction(mask, area_weight):
     """Open crack area fraction: sum of ``area_weight`` over the open cells."""
     f = 0.0
@@ -106,7 +108,7 @@ def crack_compliance(mask, ccell, C):
     C[3, 3] = s10
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _btcb(C, x, out):
     """out = B(x)^T C B(x), B = I + x e4 e2^T - x e5 e1^T (0-based; model-formulas §1.3)."""
     # CB: column 2 gets + x C[:, 4], column 1 gets - x C[:, 5]
@@ -127,7 +129,7 @@ def _btcb(C, x, out):
             out[k, i] = v
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def delta_flexibility(x, g0, h0, work):
     """dH = G^-1 - G0^-1 and G^-1 for G = G0 + B^T C B (spec §1.5), C = the compliance in ``work[0]``.
 
@@ -194,7 +196,7 @@ def delta_flexibility(x, g0, h0, work):
             C[k, i] = v
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def compliance_from_sums(s, C):
     """The 6x6 section compliance C (spec §1.3) from its 11 independent entries ``s`` (crack.C_INDEX order).
 
@@ -221,7 +223,7 @@ def compliance_from_sums(s, C):
     C[3, 3] = s[10]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def compliance_sums(mask, ccell, s):
     """s[k] = sum of ccell[j, k] over the open cells (j ascending, as crack_compliance); returns their count."""
     for k in range(11):
