@@ -4,6 +4,7 @@ Subcommands are registered by each module's ``register(subparsers)``:
 ``rotor_hht.cli_sim`` (modal, simulate, config, bench), ``rotor_hht.cli_monitor``
 (figures, analyze, bench-hht), ``rotor_hht.cli_bag`` (bag, bench-mcap, bench-offline),
 ``rotor_hht.cli_ros`` (run, record, play), ``rotor_hht.benchmarks.ros_bench`` (bench-ros),
+``rotor_hht.benchmarks.fleet_bench`` (bench-fleet),
 ``rotor_hht.cli_runup`` (runup), ``rotor_hht.cli_sweep`` (sweep, bench-sweep),
 ``rotor_hht.cli_evaluate`` (evaluate, tune-detector, evaluate-onset, imf-stability) and
 ``rotor_hht.cli_import`` (import).
@@ -27,7 +28,8 @@ from rotor_hht.cli_checks import Parser
 
 _MODULES = ("rotor_hht.cli_sim", "rotor_hht.cli_monitor", "rotor_hht.cli_bag", "rotor_hht.cli_ros",
             "rotor_hht.benchmarks.ros_bench", "rotor_hht.cli_runup", "rotor_hht.cli_sweep",
-            "rotor_hht.cli_evaluate", "rotor_hht.cli_import", "rotor_hht.cli_layout")
+            "rotor_hht.cli_evaluate", "rotor_hht.cli_import", "rotor_hht.cli_layout",
+            "rotor_hht.benchmarks.fleet_bench")
 
 
 def build_parser() -> Parser:

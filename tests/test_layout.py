@@ -24,7 +24,8 @@ ROS_MODULES = {"rclpy", "rcl_interfaces", "diagnostic_msgs", "std_msgs", "sensor
 #: the node modules, the ROS-tooling modules (record, play, delay; the launcher) and the benchmark's
 #: listener node
 ROS_ALLOWED = {"rotor_sim_node/node.py", "hht_monitor_node/node.py", "rotor_hht/ros_tools.py",
-               "rotor_hht/ros_run.py", "rotor_hht/listener_node.py"}
+               "rotor_hht/ros_run.py", "rotor_hht/listener_node.py", "hht_monitor_node/fleet.py",
+               "rotor_hht/fleet_player.py", "rotor_hht/fleet_listener.py"}
 MAX_LINES = 500
 #: packages whose modules import no private name (``_x``) of another module
 PRIVATE_CHECKED = ("hht_monitor_node",)

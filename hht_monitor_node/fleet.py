@@ -1,0 +1,165 @@
+"""Many rotors in one process: one :class:`~hht_monitor_node.node.HhtMonitorNode` per namespace, one executor.
+
+    hht_monitor_node --rotors 3 [--executor events|single] [--ros-args --params-file F.yaml ...]
+    hht_monitor_node --namespaces /r1,/plant/r2 [--ros-args ...]
+
+Each rotor is watched by exactly the node a single ``hht_monitor_node`` would start in that
+namespace: its own topics (``/r1/rotor/vibration`` in, ``/r1/hht_monitor/fault`` ... out), its
+own parameters (a params file's ``/r1/hht_monitor_node:`` section applies to that rotor only,
+``/**:`` and ``-p NAME:=VALUE`` to every rotor; ``ros2 param set /r1/hht_monitor_node ...`` at
+run time), its own ``/diagnostics`` statuses and hardware_id (the ``rotor_id`` parameter, by
+default the namespace), its own recording (``record``). ``--rotors N`` is ``/r1`` .. ``/rN``.
+Only the process, the rclpy context and the executor are shared: ``events`` (default) is
+rclpy's C++ events executor, ``single`` the Python ``SingleThreadedExecutor``; both call the
+nodes' callbacks one at a time, so a window's analysis delays the other rotors' chunks (they
+wait in their subscriptions' queues, nothing is lost) but never changes their results.
+
+Shutdown: SIGINT / SIGTERM stop the spin; every node then closes (its recording first) and is
+destroyed; exit 0. A bad option or parameter is one ``hht_monitor_node: error:`` line, exit 2.
+"""
+from __future__ import annotations
+
+import re
+import sys
+
+import rclpy
+import rclpy.executors
+from rclpy.exceptions import ParameterException
+
+from hht_monitor_node.node import HhtMonitorNode
+from msgs_util.signals import run_node
+
+__all__ = ["Fleet", "parse_fleet_args", "fleet_namespaces", "main", "MAX_ROTORS", "EXECUTORS"]
+
+#: the largest --rotors / namespace list accepted
+MAX_ROTORS = 1000
+#: --executor choices
+EXECUTORS = ("events", "single")
+_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+class FleetArgError(ValueError):
+    """A bad fleet option (the message names option, value and what is allowed)."""
+
+
+class FleetParameterError(ValueError):
+    """A parameter one of the monitors cannot start with (the message names its namespace)."""
+
+
+def _check_namespace(ns: str) -> str:
+    body = ns.strip("/")
+    if not body or ns.endswith("/") or "//" in ns or not all(_TOKEN.fullmatch(t) for t in body.split("/")):
+        raise FleetArgError(f"--namespaces: {ns!r} is invalid: allowed /-separated names of letters, digits and _, "
+                            "none starting with a digit (e.g. r1 or /plant/r1)")
+    return "/" + body
+
+
+def fleet_namespaces(rotors: str | None = None, namespaces: str | None = None) -> list[str]:
+    """The namespaces of ``--rotors N`` (``/r1`` .. ``/rN``) or of a comma-separated ``--namespaces`` list."""
+    if (rotors is None) == (namespaces is None):
+        raise FleetArgError("give exactly one of --rotors N and --namespaces NS[,NS...]")
+    if rotors is not None:
+        try:
+            n = int(rotors)
+        except ValueError:
+            n = 0
+        if not 1 <= n <= MAX_ROTORS or str(n) != rotors.strip():
+            raise FleetArgError(f"--rotors = {rotors!r} is invalid: allowed an integer in [1, {MAX_ROTORS}]")
+        return [f"/r{k}" for k in range(1, n + 1)]
+    out = [_check_namespace(s.strip()) for s in namespaces.split(",") if s.strip()]
+    if not out or len(out) > MAX_ROTORS:
+        raise FleetArgError(f"--namespaces = {namespaces!r} is invalid: allowed 1 to {MAX_ROTORS} namespaces")
+    dup = sorted({ns for ns in out if out.count(ns) > 1})
+    if dup:
+        raise FleetArgError(f"--namespaces = {namespaces!r} is invalid: {', '.join(dup)} given twice "
+                            "(one monitor per rotor)")
+    return out
+
+
+def parse_fleet_args(own: list[str]) -> tuple[list[str], str]:
+    """(namespaces, executor) of the options before ``--ros-args``."""
+    opts = {"--rotors": None, "--namespaces": None, "--executor": "events"}
+    it = iter(own)
+    for a in it:
+        key, eq, val = a.partition("=")
+        if key not in opts:
+            raise FleetArgError(f"unknown option {a!r}: allowed --rotors N, --namespaces NS[,NS...], "
+                                f"--executor {'|'.join(EXECUTORS)}")
+        if not eq:
+            val = next(it, None)
+            if val is None:
+                raise FleetArgError(f"{key} needs a value")
+        opts[key] = val
+    if opts["--executor"] not in EXECUTORS:
+        raise FleetArgError(f"--executor = {opts['--executor']!r} is invalid: allowed one of {', '.join(EXECUTORS)}")
+    return fleet_namespaces(opts["--rotors"], opts["--namespaces"]), opts["--executor"]
+
+
+class Fleet:
+    """The monitor nodes of ``namespaces`` in one executor; ``close`` / ``destroy_node`` do it for each."""
+
+    def __init__(self, namespaces: list[str], executor: str = "events"):
+        self.nodes: list[HhtMonitorNode] = []
+        try:
+            for ns in namespaces:
+                self.nodes.append(HhtMonitorNode(namespace=ns))
+        except Exception as exc:
+            self.destroy_node()
+            if isinstance(exc, (ValueError, ParameterException)):
+                raise FleetParameterError(f"{namespaces[len(self.nodes)]}: {exc}") from None
+            raise
+        if executor == "events":
+            from rclpy.experimental import EventsExecutor
+
+            self.executor = EventsExecutor()
+        else:
+            self.executor = rclpy.executors.SingleThreadedExecutor()
+        for node in self.nodes:
+            self.executor.add_node(node)
+        self.nodes[0].get_logger().info(f"fleet: {len(self.nodes)} monitors in one process ({executor} executor): "
+                                        + ", ".join(n.get_namespace() for n in self.nodes))
+
+    def spin(self, stop) -> int:
+        while rclpy.ok() and not stop.stopped:
+            self.executor.spin_once(timeout_sec=0.1)
+        return 0
+
+    def close(self) -> None:
+        for node in self.nodes:
+            node.close()
+
+    def destroy_node(self) -> None:
+        ex = getattr(self, "executor", None)
+        for node in self.nodes:
+            if ex is not None:
+                ex.remove_node(node)
+            node.destroy_node()
+        self.nodes = []
+        if ex is not None:
+            ex.shutdown(timeout_sec=1.0)
+
+
+def _usage() -> str:
+    return __doc__.split("\n\n")[1] + "\n\n" + __doc__.split("\n\n")[0]
+
+
+def main(args=None) -> int:
+    """``hht_monitor_node --rotors N | --namespaces LIST [--executor E] [--ros-args ...]``; the exit code."""
+    argv = list(sys.argv if args is None else args)
+    ros_start = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    own = argv[1:ros_start]
+    if any(a in ("-h", "--help") for a in own):
+        print(_usage())
+        return 0
+    try:
+        namespaces, executor = parse_fleet_args(own)
+    except FleetArgError as exc:
+        print(f"hht_monitor_node: error: {exc}", file=sys.stderr)
+        return 2
+    fleet_argv = [argv[0]] + argv[ros_start:]
+    return run_node(rclpy, lambda: Fleet(namespaces, executor), prog="hht_monitor_node", argv=fleet_argv,
+                    errors={FleetParameterError: (2, "invalid parameter")}, body=lambda fleet, stop: fleet.spin(stop))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
