@@ -37,6 +37,9 @@ from msgs_util.topics import CHUNK_QOS, VIBRATION_TOPIC, resolve
 
 __all__ = ["BagLoop", "play", "main"]
 
+_PLACEHOLDER_NS = 1_000_000_000 * 10**9          # a stamp of the present's length (10 digits of seconds)
+_PLACEHOLDER = format_stamp(_PLACEHOLDER_NS).encode("ascii")
+
 
 class BagLoop:
     """The vibration chunks of a bag, played again and again with continued index, time and angle."""
@@ -53,6 +56,7 @@ class BagLoop:
             a0, a1 = first.data[0, self.angle_col], last.data[-1, self.angle_col]
             self.angle_step = (a1 - a0) * self.n_samples / (self.n_samples - 1)     # one loop's angle
         self.ends = [c.first_index + c.n - first.first_index for c in self.chunks]   # samples after chunk j
+        self._cdr: dict[int, tuple[bytes, int]] = {}
 
     def chunk(self, j: int, stamp_ns: int) -> Chunk:
         """Chunk ``j`` of the endless stream (``j >= len(chunks)``: a later loop), stamped ``stamp_ns``."""
@@ -65,10 +69,31 @@ class BagLoop:
         return Chunk(c.channels, c.units, c.fs, c.first_index + loop * self.n_samples,
                      c.t0 + loop * self.n_samples / c.fs, data, {**c.meta, "stamp": format_stamp(stamp_ns)})
 
+    def cdr(self, j: int, stamp_ns: int) -> bytes:
+        """``chunk_to_cdr(self.chunk(j, stamp_ns))``, the serialization of chunk ``j`` kept for the other
+        streams of this bag (they play the same chunk within a window's time): only the stamp's digits
+        differ, written into a copy (a stamp of another length is serialized anew)."""
+        hit = self._cdr.get(j)
+        if hit is None:
+            body = chunk_to_cdr(self.chunk(j, _PLACEHOLDER_NS))
+            hit = self._cdr[j] = (body, body.rindex(_PLACEHOLDER))
+            for old in [i for i in self._cdr if i < j - 64]:
+                del self._cdr[old]
+        body, at = hit
+        stamp = format_stamp(stamp_ns).encode("ascii")
+        if len(stamp) != len(_PLACEHOLDER):
+            return chunk_to_cdr(self.chunk(j, stamp_ns))
+        return b"".join((body[:at], stamp, body[at + len(stamp):]))
+
     def start_s(self, j: int) -> float:
         """Stream time of chunk ``j``'s first sample from the stream's start [s]."""
         loop, k = divmod(j, len(self.chunks))
         return (loop * self.n_samples + (self.ends[k - 1] if k else 0)) / self.fs
+
+    def last_index(self, j: int) -> int:
+        """Sample index of chunk ``j``'s last sample."""
+        loop, k = divmod(j, len(self.chunks))
+        return self.chunks[0].first_index + loop * self.n_samples + self.ends[k] - 1
 
     def n_chunks(self, samples: int) -> int:
         """Chunks that hold the first ``samples`` samples (whole chunks)."""
@@ -105,11 +130,10 @@ def play(node, spec: dict, out=sys.stdout) -> dict:
             time.sleep(delay)
         pl = players[i]
         first_s = float(streams[i].get("delay_s", 0.0)) + pl.start_s(j)
-        c = pl.chunk(j, ros0 + int(round(first_s * 1e9)))
-        pubs[i].publish(chunk_to_cdr(c))
+        pubs[i].publish(pl.cdr(j, ros0 + int(round(first_s * 1e9))))
         entry = log[streams[i]["namespace"]]
         entry["published_ns"].append(time.time_ns())
-        entry["last_index"].append(c.first_index + c.n - 1)
+        entry["last_index"].append(pl.last_index(j))
         if j + 1 < todo[i]:
             heapq.heappush(heap, (t0 + float(streams[i].get("delay_s", 0.0)) + pl.start_s(j + 2), i, j + 1))
     for p in pubs:

@@ -65,7 +65,7 @@ def _lines(proc, out: list) -> None:
         out.append((time.monotonic(), line.strip()))
 
 
-def bench(rotors: int, seconds: float, executor: str = "events", full: bool = False) -> dict:
+def bench(rotors: int, seconds: float, executor: str = "poll", full: bool = False) -> dict:
     from rotor_hht import fleet_listener as FL
     from rotor_hht.listener_node import proc_cpu_s
 
@@ -222,8 +222,8 @@ def register(subparsers) -> None:
     p.add_argument("--rotors", type=int, default=10, metavar="N", help="rotors (default 10)")
     p.add_argument("--seconds", type=float, default=30.0, metavar="S",
                    help="seconds of every stream, rounded up to whole windows (default 30)")
-    p.add_argument("--executor", choices=("events", "single"), default="events",
-                   help="the monitor process's executor (default events)")
+    p.add_argument("--executor", choices=("poll", "single"), default="poll",
+                   help="the monitor process's executor (default poll)")
     p.add_argument("--full", action="store_true",
                    help="the monitors with the single-rotor defaults (HHS image and figure published)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
