@@ -36,6 +36,10 @@ class FaultListener:
         self.executor = EventsExecutor()
         self.executor.add_node(self.node)
 
+    def matched(self) -> bool:
+        """Every fault topic has its publisher (discovery done: no decision can pass unheard)."""
+        return all(sub.get_publisher_count() >= 1 for sub in self.subs)
+
     def count(self) -> int:
         return sum(len(v) for v in self.heard.values())
 

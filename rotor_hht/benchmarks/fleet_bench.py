@@ -86,6 +86,9 @@ def bench(rotors: int, seconds: float, executor: str = "poll", full: bool = Fals
                                 executor, "--ros-args", *params], stdout=mon_err, stderr=subprocess.STDOUT)
     FL.init()
     listener = FL.FaultListener(namespaces)
+    if not FL.spin_until(listener, lambda: listener.matched() or monitor.poll() is not None, timeout_s=300.0):
+        monitor.kill()
+        raise RuntimeError(f"the monitors' fault topics did not appear within 300 s; see {tmp}/monitor.log")
     player = subprocess.Popen([sys.executable, "-m", "rotor_hht.fleet_player", str(tmp / "spec.json")],
                               stdout=subprocess.PIPE, stderr=open(tmp / "player.log", "w"), text=True)
     said: list = []
