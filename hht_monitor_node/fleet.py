@@ -127,7 +127,8 @@ class PollingExecutor:
 
     Every ``poll_s``: each node's subscriptions are emptied, a message of each rotor in turn
     (``take_message``, then the subscription's own callback with the message and its info, as
-    rclpy's executors call it), and each node's timers that are due are called (their rclpy
+    rclpy's executors call it; no pause while messages keep coming), and each node's timers that
+    are due are called (their rclpy
     timers are cancelled: the same callbacks on the same periods, from here). Every
     ``services_s``: one pass of rclpy's ``SingleThreadedExecutor`` over all the nodes for the rest
     (parameter services, QoS events, a message that came meanwhile). So no wait set of every
@@ -148,6 +149,7 @@ class PollingExecutor:
                 self.timers.append([now + period, period, t.callback])
                 t.cancel()
         self._next_rest = now
+        self._busy = False
 
     def _take(self, sub, two: bool) -> bool:
         try:
@@ -160,11 +162,14 @@ class PollingExecutor:
         sub.callback(*got) if two else sub.callback(got[0])
         return True
 
-    def spin_batch(self) -> None:
-        time.sleep(self.poll_s)
-        pending = self.subs
-        while pending:                  # one message of each rotor in turn, until every queue is empty
-            pending = [(sub, two) for sub, two in pending if self._take(sub, two)]
+    def spin_batch(self) -> bool:
+        """One round: the pause (unless the last round found messages), a message of each rotor that
+        has one, the timers that are due, the rest when it is due; True if a message was taken.
+        Called in a loop that checks for a stop between rounds, also while a backlog is worked off."""
+        if not self._busy:
+            time.sleep(self.poll_s)
+        taken = [self._take(sub, two) for sub, two in self.subs]
+        self._busy = any(taken)
         now = time.monotonic()
         for t in self.timers:
             if now >= t[0]:
@@ -180,6 +185,7 @@ class PollingExecutor:
                 handler()
                 if handler.exception() is not None:
                     raise handler.exception()
+        return self._busy
 
     def remove_node(self, node) -> None:
         self.rest.remove_node(node)
