@@ -20,7 +20,9 @@ the samples they counted missing); ``latency_p50_ms`` / ``latency_p99_ms`` / ``l
 from the publication of the chunk holding a window's last sample (the player's wall clock) to
 the arrival of its fault message here (the same clock); ``window_ms`` (1440 samples);
 ``cpu`` per process (share of one core: CPU time / wall time from 1 s after the start of play to
-its end, ``/proc/<pid>/stat``); ``load`` (``os.getloadavg`` before and after: the machine may be
+its end, ``/proc/<pid>/stat``); ``monitor_cpu_ms_per_window`` (the monitor process's CPU time over
+that span / the windows decided in it) and ``rotors_per_core`` (window length / that: how many
+rotors one core of this machine keeps up with, monitor process alone); ``load`` (``os.getloadavg`` before and after: the machine may be
 shared); ``met`` (every window decided, none lost, p99 within one window).
 """
 from __future__ import annotations
@@ -104,7 +106,7 @@ def bench(rotors: int, seconds: float, executor: str = "poll", full: bool = Fals
             if t_play is not None and time.monotonic() > t_play + 1.0:
                 cpu = {k: proc_cpu_s(p) for k, p in pids.items()}
                 if all(v is not None for v in cpu.values()):
-                    samples.append((time.monotonic(), cpu))
+                    samples.append((time.time_ns(), cpu))
             if monitor.poll() is not None:
                 raise RuntimeError(f"the monitor process ended early (rc {monitor.returncode}); see {tmp}/monitor.log")
         expected = windows * rotors
@@ -166,14 +168,18 @@ def _figures(heard: dict, log: dict, cases: list[str], windows: int, samples: li
         lost += lost_here
         per_rotor[ns] = {"case": case, "windows_decided": len(seen), "samples_played": played,
                          "samples_counted": got, "samples_lost": lost_here}
-    cpu = {}
+    cpu, per_window = {}, None
     if len(samples) >= 2:
         (ta, ca), (tb, cb) = samples[0], samples[-1]
-        cpu = {k: round((cb[k] - ca[k]) / (tb - ta), 4) for k in ca}
+        cpu = {k: round((cb[k] - ca[k]) / ((tb - ta) * 1e-9), 4) for k in ca}
+        n = sum(1 for msgs in heard.values() for t, text in msgs if ta <= t <= tb and '"window":null' not in text)
+        per_window = (cb["monitor"] - ca["monitor"]) * 1e3 / n if n else None
     return {"windows_expected": windows * len(heard), "windows_decided": decided, "windows_wrong": wrong,
             "samples_lost": lost, "latency_p50_ms": _r(_percentile(lat, 0.5)),
             "latency_p99_ms": _r(_percentile(lat, 0.99)), "latency_max_ms": _r(max(lat) if lat else None),
-            "latency_windows": len(lat), "cpu": cpu, "per_rotor": per_rotor}
+            "latency_windows": len(lat), "cpu": cpu, "monitor_cpu_ms_per_window": _r(per_window),
+            "rotors_per_core": _r(WINDOW_SAMPLES / FS * 1e3 / per_window) if per_window else None,
+            "per_rotor": per_rotor}
 
 
 def _r(v):
@@ -195,6 +201,7 @@ def format_report(r: dict) -> str:
         f"{ok(m['p99_within_window'])})",
         "  CPU (share of one core): " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in cpu.items())
         + (f"; monitor per rotor {100 * cpu['monitor'] / r['rotors']:.2f} %" if "monitor" in cpu else ""),
+        f"  monitor CPU per decided window {r['monitor_cpu_ms_per_window']} ms: {r['rotors_per_core']} rotors per core",
     ])
 
 
