@@ -177,7 +177,9 @@ class PollingExecutor:
                 t[2]()
         if now >= self._next_rest:
             self._next_rest = now + self.services_s
-            while True:
+            # a budget: while chunks queue up, every subscription is ready again at each wait, and
+            # rclpy's executor would work the backlog off itself, a wait set per callback round
+            for _ in range(len(self.subs) + 16):
                 try:
                     handler, _, _ = self.rest.wait_for_ready_callbacks(timeout_sec=0.0)
                 except (rclpy.executors.TimeoutException, rclpy.executors.ShutdownException):
