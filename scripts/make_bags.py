@@ -97,14 +97,20 @@ def library_versions() -> dict:
 
 
 def machine() -> dict:
-    """What decides the last bits of a simulation besides the code: the CPU architecture and the
-    BLAS / LAPACK libraries loaded with the kernels they picked for this CPU (threadpoolctl)."""
+    """What decides the last bits of a simulation besides the code: the CPU architecture, the CPU
+    numba compiles the kernels for (LLVM's host CPU name: two AMD EPYC VMs, one of them ``znver5``,
+    gave the crack bags different last bits with the same libraries), and the BLAS / LAPACK libraries
+    loaded with the kernels they picked for this CPU and the number of threads they use
+    (threadpoolctl; OpenBLAS splits a product by threads, so one core visible, as under ``taskset -c
+    1``, moves the last bits: 5e-13 relative in the healthy bag)."""
     import numpy  # noqa: F401  (load numpy's and scipy's BLAS before asking)
     import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_info
     blas = sorted({(Path(i.get("filepath", "")).name, str(i.get("internal_api")), str(i.get("architecture")),
-                    str(i.get("version"))) for i in threadpool_info() if i.get("user_api") == "blas"})
-    return {"arch": platform.machine(), "blas": [list(b) for b in blas]}
+                    str(i.get("version")), str(i.get("num_threads"))) for i in threadpool_info()
+                   if i.get("user_api") == "blas"})
+    from llvmlite import binding as llvm
+    return {"arch": platform.machine(), "cpu": llvm.get_host_cpu_name(), "blas": [list(b) for b in blas]}
 
 
 def _config(case: str, changes: dict | None = None):
