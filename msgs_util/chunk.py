@@ -26,8 +26,9 @@ import importlib
 import math
 import re
 import struct
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -470,6 +471,34 @@ def unpack_chunk(msg: Any) -> Chunk:
     table = data.reshape(n, c)
     idx = table[:, 0]
     tt = table[:, 1]
+    if not _rows_in_order(idx, tt, n, fs):
+        _check_rows(idx, tt, n, c, fs)                  # the exact test, row by row
+    return Chunk(channels, units, fs, int(idx[0]), float(tt[0]), table[:, 2:].copy(), meta)
+
+
+_EPS8 = 8 * np.finfo(np.float64).eps
+
+
+def _rows_in_order(idx: np.ndarray, tt: np.ndarray, n: int, fs: float) -> bool:
+    """True if the rows are consecutive integer indices from [0, 2**53) at times time[0] + k/fs: a
+    sufficient test in a few array operations (NaN and inf fail it); where it fails,
+    :func:`_check_rows` makes the exact one and names the row at fault."""
+    first = float(idx[0])
+    if not (math.isfinite(first) and first.is_integer() and 0 <= first and first + n - 1 < MAX_EXACT_INDEX):
+        return False
+    k = np.arange(n, dtype=np.float64)
+    if not np.array_equal(idx, first + k):
+        return False
+    t0 = float(tt[0])
+    if not math.isfinite(t0):
+        return False
+    # the smallest tolerance of any row (|ideal| >= 1 only widens it): within it, every row is within its own
+    return bool(np.max(np.abs(tt - (t0 + k / fs))) <= 1e-6 / fs + _EPS8)
+
+
+def _check_rows(idx: np.ndarray, tt: np.ndarray, n: int, c: int, fs: float) -> None:
+    """Raise the MessageError of the first row whose index or time is wrong (in the order the fields are
+    checked); return if none is."""
     if not np.all(np.isfinite(idx)):
         k = int(np.flatnonzero(~np.isfinite(idx))[0])
         raise MessageError(f"data[{k * c}] (sample_index of row {k})", float(idx[k]), "a finite integer")
@@ -494,6 +523,5 @@ def unpack_chunk(msg: Any) -> Chunk:
             k = int(bad[0])
             raise MessageError(f"data[{k * c + 1}] (time of row {k})", float(tt[k]),
                                f"time[0] + {k}/fs = {ideal[k]!r} (within 1e-6 sample periods)")
-    return Chunk(channels, units, fs, int(first), t0, table[:, 2:].copy(), meta)
 
 

@@ -225,6 +225,41 @@ BAD = {
 }
 
 
+def _times_ok_by_the_rule(tt, fs):
+    """The documented time rule, row by row in Python: |time[k] - (time[0] + k/fs)| <= 1e-6/fs + 8 eps max(|ideal|, 1)."""
+    eps = np.finfo(np.float64).eps
+    for k, t in enumerate(tt):
+        ideal = tt[0] + k / fs
+        if not math.isfinite(t) or abs(t - ideal) > 1e-6 / fs + 8 * eps * max(abs(ideal), 1.0):
+            return False
+    return True
+
+
+@pytest.mark.parametrize("t0", [0.0, 3.0, 1.0e5, 4.0e7])
+def test_time_tolerance_at_its_edge_as_the_rule_says(t0):
+    """Times off by just under / just over the per-row tolerance, at times where 8 eps |t| is below and
+    above the 1e-6/fs part: unpack_chunk accepts exactly the chunks the row-by-row rule accepts (its few
+    array operations are a sufficient test; the exact one decides the rest)."""
+    n = 90
+    eps = np.finfo(np.float64).eps
+    for k_bad in (1, 45, 89):
+        for factor in (0.25, 0.9, 0.999, 1.001, 1.5, 4.0):
+            d = pack_chunk(make_vib(first=7, n=n, t0=t0))
+            table = np.frombuffer(d["data"], dtype=np.float64).reshape(n, -1).copy()
+            ideal = table[0, 1] + k_bad / FS
+            tol = 1e-6 / FS + 8 * eps * max(abs(ideal), 1.0)
+            table[k_bad, 1] = ideal + factor * tol
+            d["data"] = table.ravel().tolist()
+            expect_ok = _times_ok_by_the_rule(table[:, 1], FS)
+            if expect_ok:
+                got = unpack_chunk(d)
+                assert got.first_index == 7 and got.t0 == table[0, 1]
+            else:
+                with pytest.raises(MessageError) as e:
+                    unpack_chunk(d)
+                assert e.value.field == f"data[{k_bad * table.shape[1] + 1}] (time of row {k_bad})"
+
+
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_malformed_raises_message_error_naming_field(case):
     mutate, field = BAD[case]
