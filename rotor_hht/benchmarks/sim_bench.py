@@ -150,15 +150,30 @@ import resource, sys, time
 t0 = time.perf_counter()
 from rotor_sim_node.model.config import preset
 from rotor_sim_node.model.simulate import Stream, run
+
+
+def own_peak_mb():
+    # this process's own peak: VmHWM belongs to the address space exec made; ru_maxrss is kept
+    # across fork and exec on Linux, so it would report the benchmark parent's RSS if larger
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            hwm = [ln for ln in fh if ln.startswith("VmHWM:")]
+        return int(hwm[0].split()[1]) / 1024.0
+    except (OSError, IndexError, ValueError):
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 mode = sys.argv[1]
 if mode == "start":
     cfg = preset("paper", "crack_rub").replace(**{"integration.warmup_revolutions": 0})
     s = Stream(cfg, model="reduced")
     s.next(1)
     print(time.perf_counter() - t0)
+elif mode == "imports":                  # the peak of the imports alone (what the tests check against)
+    print(own_peak_mb())
 else:
     run(preset("paper", "crack_rub"), 100, model="full")
-    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+    print(own_peak_mb())
 """
 
 
