@@ -223,7 +223,8 @@ def analyze_arrays(arrays: dict, fs: float, f_rot: float, out_dir=None, *, chann
         orbit_figure(y, z, path, title=f"{source or 'recording'}: orbit, window 0")
         report["figures"].append(str(path))
     if out is not None:
-        import json
+        from .messages import json_safe
+        from .report_json import report_json_text
         out.mkdir(parents=True, exist_ok=True)
-        (out / "analysis.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+        (out / "analysis.json").write_text(report_json_text(json_safe(report)), encoding="utf-8")
     return report

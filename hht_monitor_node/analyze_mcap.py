@@ -16,7 +16,6 @@ window's probes into the rotor frame; the HHT summary and figures show the rotor
 """
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from .offline import results_path, run_mcap
 from .orders import unwrap_angle_deg
 from .pipeline import WindowResult
 from .recordings import CHANNELS, resolve_probes
+from .report_json import report_json_text
 from .results_mcap import write_results_mcap
 
 __all__ = ["analyze_mcap", "format_report"]
@@ -177,7 +177,7 @@ def analyze_mcap(path, out_dir=None, *, figures: bool = True, figure_windows: in
                         if run.decode_s + run.pipeline_s > 0 else None}
     report = json_safe(report)
     if out is not None and write_json:
-        (out / "analysis.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+        (out / "analysis.json").write_text(report_json_text(report), encoding="utf-8")
     return report
 
 
