@@ -61,7 +61,6 @@ from rclpy.exceptions import ParameterException
 from rclpy.impl import implementation_singleton  # noqa: F401  (run_node: RCLError)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64MultiArray, String
 
@@ -71,6 +70,7 @@ from hht_monitor_node.event_hold import EventHold, is_quiet_event, loud
 from hht_monitor_node.hhs_image import hhs_image_fields, hhs_rgb
 from hht_monitor_node.params import ParamSpec, detector_config_from, param_specs, params_yaml  # noqa: F401
 from hht_monitor_node.pipeline import MonitorPipeline
+from hht_monitor_node.result_cdr import encode_result
 from hht_monitor_node.zones import limits_from_params, zone_status
 from msgs_util import topics
 from msgs_util.cdr import chunk_from_cdr
@@ -321,20 +321,17 @@ class HhtMonitorNode(Node):
         self._last_result = r
         self._last_fault = {"time_s": round(r.t0 + r.n / r.fs, 6), "fault": r.decision, "window": r.index,
                             "confidence": round(M.confidence(r), 4)}
-        self._send(self.pub_fault, String, M.FAULT_TOPIC, M.STRING_TYPE,
+        self._send(self.pub_fault, M.FAULT_TOPIC, M.STRING_TYPE,
                    M.fault_fields(r, counts=counts, hardware_id=self.hardware_id, latency_s=latency), now_ns)
-        self._send(self.pub_diag, DiagnosticArray, M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE,
+        self._send(self.pub_diag, M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE,
                    self._with_zone(M.diagnostics_fields(r, stamp_ns, hardware_id=self.hardware_id, counts=counts,
                                                         recent_events=self._recent_events(), latency_s=latency,
                                                         node_name=self.get_name()), r),
                    now_ns)
         if self.publish_image or (self.recorder is not None and self.record_hhs):
-            img = M.to_ros(hhs_image_fields(r, stamp_ns, colormap=self.colormap, dynamic_range_db=self.db_range),
-                           Image)
-            if self.publish_image:
-                self.pub_hhs.publish(img)
-            if self.recorder is not None and self.record_hhs:
-                self.recorder.add_raw(self.names[M.HHS_TOPIC], M.IMAGE_TYPE, serialize_message(img), now_ns)
+            self._send(self.pub_hhs if self.publish_image else None, M.HHS_TOPIC, M.IMAGE_TYPE,
+                       hhs_image_fields(r, stamp_ns, colormap=self.colormap, dynamic_range_db=self.db_range),
+                       now_ns, record=self.record_hhs)
         if self.figure_period_s > 0 and time.monotonic() - self._last_figure >= self.figure_period_s:
             self._last_figure = time.monotonic()
             self._publish_figure(r, now_ns, stamp_ns)
@@ -357,16 +354,16 @@ class HhtMonitorNode(Node):
         fields = {"header": {"stamp": M.time_fields(stamp_ns), "frame_id": "hht_monitor_hhs"},
                   "height": h, "width": w, "encoding": "rgb8", "is_bigendian": 0, "step": 3 * w,
                   "data": rgb.tobytes()}
-        img = M.to_ros(fields, Image)
-        self.pub_figure.publish(img)
-        if self.recorder is not None and self.record_hhs:
-            self.recorder.add_raw(self.names[topics.HHS_FIGURE_TOPIC], M.IMAGE_TYPE, serialize_message(img), now_ns)
+        self._send(self.pub_figure, topics.HHS_FIGURE_TOPIC, M.IMAGE_TYPE, fields, now_ns, record=self.record_hhs)
 
-    def _send(self, pub, cls, topic: str, type_name: str, fields_: dict, now_ns: int) -> None:
-        msg = M.to_ros(fields_, cls)
-        pub.publish(msg)
-        if self.recorder is not None:
-            self.recorder.add_raw(self.names[topic], type_name, serialize_message(msg), now_ns)
+    def _send(self, pub, topic: str, type_name: str, fields_: dict, now_ns: int, *, record: bool = True) -> None:
+        """Publish ``fields_`` (``pub`` None: only record) as the CDR bytes the results MCAP holds too
+        (:func:`~hht_monitor_node.result_cdr.encode_result`; rclpy publishes bytes as they are)."""
+        data = encode_result(type_name, fields_)
+        if pub is not None:
+            pub.publish(data)
+        if record and self.recorder is not None:
+            self.recorder.add_raw(self.names[topic], type_name, data, now_ns)
 
     def _publish_state(self) -> None:
         """Diagnostics between windows: STALE, waiting, or the last window again (current counts)."""
@@ -391,7 +388,7 @@ class HhtMonitorNode(Node):
                 [M.window_status(self._last_result, hardware_id=self.hardware_id, counts=counts, node_name=name),
                  M.stream_status(self._recent_events(), hardware_id=self.hardware_id, counts=counts,
                                  node_name=name)], stamp_ns), self._last_result)
-        self._send(self.pub_diag, DiagnosticArray, M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, d, now_ns)
+        self._send(self.pub_diag, M.DIAGNOSTICS_TOPIC, M.DIAGNOSTIC_ARRAY_TYPE, d, now_ns)
         self._last_pub = time.monotonic()
 
     def _on_timer(self) -> None:
@@ -402,7 +399,7 @@ class HhtMonitorNode(Node):
             self.get_logger().warning(f"no data on {self.vib_topic} for {now - ref:.1f} s: diagnostics STALE")
             self._publish_state()
             if self._last_rx is not None:     # the decision so far is no longer current: say so on the fault topic
-                self._send(self.pub_fault, String, M.FAULT_TOPIC, M.STRING_TYPE, M.stale_fault_fields(
+                self._send(self.pub_fault, M.FAULT_TOPIC, M.STRING_TYPE, M.stale_fault_fields(
                     now - ref, getattr(self, "_last_fault", None), hardware_id=self.hardware_id, topic=self.vib_topic,
                     stamp_s=round(self._stamp_ns() * 1e-9, 9)), time.time_ns())
         elif now - self._last_pub >= self.period_s:
