@@ -36,7 +36,7 @@ import rclpy.executors
 from rclpy.exceptions import InvalidHandle, ParameterException
 
 from hht_monitor_node.node import HhtMonitorNode
-from msgs_util.signals import run_node
+from msgs_util.signals import run_node, split_ros_args
 
 __all__ = ["Fleet", "PollingExecutor", "parse_fleet_args", "fleet_namespaces", "main", "MAX_ROTORS", "EXECUTORS"]
 
@@ -250,8 +250,7 @@ def _usage() -> str:
 def main(args=None) -> int:
     """``hht_monitor_node --rotors N | --namespaces LIST [--executor E] [--ros-args ...]``; the exit code."""
     argv = list(sys.argv if args is None else args)
-    ros_start = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    own = argv[1:ros_start]
+    own, ros = split_ros_args(argv)
     if any(a in ("-h", "--help") for a in own):
         print(_usage())
         return 0
@@ -260,7 +259,7 @@ def main(args=None) -> int:
     except FleetArgError as exc:
         print(f"hht_monitor_node: error: {exc}", file=sys.stderr)
         return 2
-    fleet_argv = [argv[0]] + argv[ros_start:]
+    fleet_argv = [argv[0]] + ros
     return run_node(rclpy, lambda: Fleet(namespaces, executor, poll_s), prog="hht_monitor_node", argv=fleet_argv,
                     errors={FleetParameterError: (2, "invalid parameter")}, body=lambda fleet, stop: fleet.spin(stop))
 

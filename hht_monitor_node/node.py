@@ -75,7 +75,7 @@ from hht_monitor_node.zones import limits_from_params, zone_status
 from msgs_util import topics
 from msgs_util.cdr import chunk_from_cdr
 from msgs_util.probes import METADATA_NAME as PROBES_METADATA
-from msgs_util.signals import run_node
+from msgs_util.signals import run_node, split_ros_args
 from msgs_util.topics import GROUND_TRUTH_TOPIC, MSG_TYPE, VIBRATION_TOPIC
 
 __all__ = ["HhtMonitorNode", "CHUNK_QOS", "FAULT_QOS", "ParamSpec", "param_specs", "detector_config_from",
@@ -477,8 +477,7 @@ def main(args=None) -> int:
     """Jazzy pattern (``msgs_util.signals.run_node``): init, node, spin, bounded clean shutdown on Ctrl-C /
     SIGTERM (the recording is closed first). Returns the exit code."""
     argv = list(sys.argv if args is None else args)
-    ros_start = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    own = argv[1:ros_start]
+    own, _ = split_ros_args(argv)
     if any(a in ("-h", "--help") for a in own):
         print(_usage())
         return 0

@@ -227,6 +227,13 @@ class StopSignals:
         self._previous = {}
 
 
+def split_ros_args(argv) -> tuple[list[str], list[str]]:
+    """``argv`` (the program's name first) as (the program's own arguments, ``--ros-args`` and all after it)."""
+    argv = list(argv)
+    k = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    return argv[1:k], argv[k:]
+
+
 def run_node(rclpy, make_node, *, prog: str, argv=None, errors=None, body=None) -> int:
     """The Jazzy pattern every executable of rotor_hht follows; returns the exit code.
 

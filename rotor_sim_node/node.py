@@ -66,7 +66,7 @@ from std_msgs.msg import Float64MultiArray
 
 from msgs_util import topics
 from msgs_util.cdr import chunk_to_cdr
-from msgs_util.signals import run_node
+from msgs_util.signals import run_node, split_ros_args
 from msgs_util.topics import GROUND_TRUTH_TOPIC, VIBRATION_TOPIC
 from rotor_sim_node.chunks import stream_to_chunks
 from rotor_sim_node.model.config import ConfigError, RotorConfig, preset
@@ -460,8 +460,7 @@ def main(args=None, *, stream_factory: Callable | None = None) -> int:
     """Jazzy pattern (``msgs_util.signals.run_node``): init, node, spin, bounded clean shutdown on Ctrl-C /
     SIGTERM. Returns the exit code."""
     argv = list(sys.argv if args is None else args)
-    ros_start = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    if any(a in ("-h", "--help") for a in argv[1:ros_start]):
+    if any(a in ("-h", "--help") for a in split_ros_args(argv)[0]):
         print(_usage())
         return 0
     return run_node(rclpy, lambda: RotorSimNode(stream_factory=stream_factory), prog="rotor_sim_node", argv=argv,

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from _orbit_window import orbit_window  # tests/ is on sys.path (conftest.py)
 
 from hht_monitor_node import hhs_image as H
 from hht_monitor_node import messages as M
@@ -38,19 +39,7 @@ def _result(decision="crack", scores=None, events=(), hhs=None) -> WindowResult:
 @pytest.fixture(scope="module")
 def piped():
     """A real WindowResult and its pipeline: 8 revolutions of a 1X + 2X orbit."""
-    pipe = MonitorPipeline(torsional_hz=95.35)
-    out = []
-    for i in range(32):
-        k = np.arange(i * 90, (i + 1) * 90, dtype=float)
-        th = np.deg2rad(k)
-        rng = np.random.default_rng(i)
-        c = vibration_chunk(FS, i * 90, i * 90 / FS, shaft_angle=k,
-                            lateral_y=1e-5 * np.cos(th) + 2e-6 * np.cos(2 * th) + 1e-8 * rng.standard_normal(90),
-                            lateral_z=1e-5 * np.sin(th) + 1e-8 * rng.standard_normal(90),
-                            torsional=1e-6 * np.cos(th) + 1e-9 * rng.standard_normal(90))
-        out.extend(pipe.feed(c))
-    assert len(out) == 2
-    return out[-1], pipe
+    return orbit_window()
 
 
 def _values(status: dict) -> dict:

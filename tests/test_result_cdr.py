@@ -4,14 +4,12 @@ very message to_ros builds, for every kind the node sends, and rclpy's serialize
 bytes but for the alignment padding (whose content CDR leaves open)."""
 from __future__ import annotations
 
-import numpy as np
 import pytest
+from _orbit_window import orbit_window  # tests/ is on sys.path (conftest.py)
 
 from hht_monitor_node import hhs_image as H
 from hht_monitor_node import messages as M
-from hht_monitor_node.pipeline import MonitorPipeline
 from hht_monitor_node.result_cdr import encode_result
-from msgs_util.chunk import vibration_chunk
 
 serialization = pytest.importorskip("rclpy.serialization")
 diag = pytest.importorskip("diagnostic_msgs.msg")
@@ -25,18 +23,7 @@ CLS = {M.STRING_TYPE: std.String, M.DIAGNOSTIC_ARRAY_TYPE: diag.DiagnosticArray,
 @pytest.fixture(scope="module")
 def result():
     """A real window: 8 revolutions of a 1X + 2X orbit with noise, through the monitor pipeline."""
-    pipe = MonitorPipeline(torsional_hz=95.35)
-    out = []
-    for i in range(32):
-        k = np.arange(i * 90, (i + 1) * 90, dtype=float)
-        th = np.deg2rad(k)
-        rng = np.random.default_rng(i)
-        out.extend(pipe.feed(vibration_chunk(
-            FS, i * 90, i * 90 / FS, shaft_angle=k,
-            lateral_y=1e-5 * np.cos(th) + 2e-6 * np.cos(2 * th) + 1e-8 * rng.standard_normal(90),
-            lateral_z=1e-5 * np.sin(th) + 1e-8 * rng.standard_normal(90),
-            torsional=1e-6 * np.cos(th) + 1e-9 * rng.standard_normal(90))))
-    return out[-1], pipe
+    return orbit_window()
 
 
 def _messages(r, pipe):
