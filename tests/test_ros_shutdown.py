@@ -124,3 +124,15 @@ def test_a_signal_after_the_end_of_the_node_is_harmless():
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 0 and "Traceback" not in err, (p.returncode, err)
+
+
+@pytest.mark.parametrize("argv, own, ros", [
+    (["prog"], [], []),
+    (["prog", "--rotors", "3"], ["--rotors", "3"], []),
+    (["prog", "-h", "--ros-args", "-p", "a:=1"], ["-h"], ["--ros-args", "-p", "a:=1"]),
+    (["prog", "--ros-args", "-r", "__ns:=/r1", "--ros-args"], [], ["--ros-args", "-r", "__ns:=/r1", "--ros-args"]),
+])
+def test_own_and_ros_arguments_split_at_the_first_ros_args(argv, own, ros):
+    from msgs_util.signals import split_ros_args
+    assert split_ros_args(argv) == (own, ros)
+    assert split_ros_args(tuple(argv)) == (own, ros)
