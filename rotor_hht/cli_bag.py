@@ -56,7 +56,9 @@ def register(subparsers) -> None:
                                description="Time rotor-hht analyze's work on a recording (default: the reference "
                                            "bag bags/paper_crack_rub.mcap): MCAP decoding alone, the monitor "
                                            "pipeline with the results MCAP, and with the per-channel HHT summary; "
-                                           "as multiples of real time (target >= 20x).")
+                                           "as multiples of real time (targets, on one core, e.g. taskset -c 1 "
+                                           "... --workers 1: >= 40x, <= 4 ms per window; with workers: faster "
+                                           "than serially). Exit 1 when one is missed.")
     bo.add_argument("file", nargs="?", default=None, help="the .mcap recording (default: the crack_rub reference bag)")
     bo.add_argument("--repeats", type=int_arg(1, MAX_REPEATS), default=3, metavar="N",
                     help="timed repetitions, median (default 3)")
@@ -172,12 +174,13 @@ def _cmd_bench_offline(args: argparse.Namespace) -> int:
         print(f"  MCAP read + decode:                    {r['decode_x_realtime']:7.0f}x real time "
               f"({1e3 * r['decode_s']:.1f} ms)")
         print(f"  + monitor pipeline + results MCAP:     {r['pipeline_x_realtime']:7.1f}x real time "
-              f"({1e3 * r['pipeline_s']:.0f} ms, {r['workers']} worker(s); target >= {r['target_x_realtime']:g}x)")
+              f"({1e3 * r['pipeline_s']:.0f} ms, {r['workers']} worker(s); with workers: faster than serially)")
         print(f"    the same serially (one process):     {r['pipeline_serial_x_realtime']:7.1f}x real time "
               f"({1e3 * r['pipeline_serial_s']:.0f} ms; HHT + detector {r['window_processing_ms']:.1f} ms per "
-              "window)")
+              f"window; targets >= {r['target_x_realtime']:g}x and <= {r['target_window_ms']:g} ms on one core)")
         if "analyze_x_realtime" in r:
             print(f"  + per-channel HHT summary (analyze):   {r['analyze_x_realtime']:7.1f}x real time "
                   f"({1e3 * r['analyze_s']:.0f} ms)")
         print(f"  machine: {r['machine']}; load average {r['load_average']}")
+        print("  met: " + ", ".join(f"{k} {'yes' if v else 'NO'}" for k, v in r["met"].items()))
     return 0 if r["ok"] else 1

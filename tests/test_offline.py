@@ -288,6 +288,9 @@ def test_bench_offline_reports_the_rate(tmp_path, recording):
     # part of the pipeline, so it is faster than the whole
     assert r["decode_x_realtime"] > r["pipeline_x_realtime"] > 0.0
     assert "cores" in r["machine"] and len(r["load_average"]) == 3
+    assert set(r["met"]) == {"serial_x_realtime", "window_ms", "workers_faster_than_serial"}
+    assert r["met"]["serial_x_realtime"] == (r["pipeline_serial_x_realtime"] >= r["target_x_realtime"] == 40.0)
+    assert r["ok"] == all(r["met"].values())
 
 
 def test_fast_result_encoder_matches_mcap_ros2(recording):

@@ -82,6 +82,12 @@ def _tiled_recording(src: Path, dst: Path, seconds: float) -> Path:
     return dst
 
 
+#: targets (on one core: run it under ``taskset -c K ... --workers 1``): the serial pipeline with its
+#: results MCAP and report at >= 40x real time, the HHT, features and detector <= 4 ms per window
+TARGET_X_REALTIME = 40.0
+TARGET_WINDOW_MS = 4.0
+
+
 def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: float = 60.0,
                   workers: int = 2) -> dict:
     """Offline analysis speed of a recording as a multiple of real time (median of ``repeats``).
@@ -142,12 +148,15 @@ def bench_offline(path=None, repeats: int = 3, summary: bool = True, seconds: fl
                "pipeline_s": med(pipe_t), "pipeline_x_realtime": data_s / med(pipe_t),
                "pipeline_serial_s": med(ser_t), "pipeline_serial_x_realtime": data_s / med(ser_t),
                "window_processing_ms": 1e3 * med(per_win),
-               "target_x_realtime": 20.0, "machine": _machine(),
+               "target_x_realtime": TARGET_X_REALTIME, "target_window_ms": TARGET_WINDOW_MS, "machine": _machine(),
                "load_average": [round(v, 2) for v in os.getloadavg()]}
         if summary:
             out["analyze_s"] = med(full)
             out["analyze_x_realtime"] = data_s / med(full)
-        out["ok"] = out["pipeline_x_realtime"] >= out["target_x_realtime"]
+        out["met"] = {"serial_x_realtime": out["pipeline_serial_x_realtime"] >= TARGET_X_REALTIME,
+                      "window_ms": out["window_processing_ms"] <= TARGET_WINDOW_MS,
+                      "workers_faster_than_serial": workers == 1 or out["pipeline_s"] < out["pipeline_serial_s"]}
+        out["ok"] = all(out["met"].values())
         return out
 
 
