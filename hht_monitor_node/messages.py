@@ -8,15 +8,16 @@
         fault = fault_fields(r, counts=counts)                      # {"data": "<JSON>"}
         image = hhs_image_fields(r, stamp_ns)
         rec.add(DIAGNOSTICS_TOPIC, DIAGNOSTIC_ARRAY_TYPE, diag, stamp_ns)   # msgs_util.mcap_write.McapRecorder
-        pub.publish(to_ros(diag, DiagnosticArray))                  # rclpy: fill the generated class
+        pub.publish(encode_result(DIAGNOSTIC_ARRAY_TYPE, diag))   # rclpy publishes CDR bytes (result_cdr)
+        msg = to_ros(diag, DiagnosticArray)                         # or: the generated class, filled
 
 Every ``*_fields`` function returns the fields of one message as nested dicts and
 lists of plain Python values (``int``, ``float``, ``str``, ``bytes``), in the form
 ``McapRecorder.add`` encodes (mcap_ros2's convention: a ``byte`` field such as
 ``DiagnosticStatus.level`` is an ``int``; ``uint8[]`` data is ``bytes``).
+:func:`hht_monitor_node.result_cdr.encode_result` serializes them (what the node publishes and
+records, and what the offline analysis writes: identical messages for identical samples);
 :func:`to_ros` turns the same dicts into instances of the generated rclpy classes.
-So the node and the offline analysis of a recording publish / write identical
-messages for identical samples.
 
 Messages (the stable API; keys are only ever added)
 ----------------------------------------------------
