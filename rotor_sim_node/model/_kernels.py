@@ -17,7 +17,8 @@ adds the speed profile). Each has one compiled entry point (``run_banded``, ``ru
 phases into it before typing (``inline="always"``; a function passed on to an inlined function
 is inlined too), so the step costs what the hand-written loop cost. (Choosing the phases by the
 record's type instead, with numba overloads inlined after typing, compiled 7 times slower and, next
-to functions inlined before typing, lost the write of the crack's dH: numba issues 7225, 7802.)
+to functions inlined before typing, lost the write of the crack's dH: numba's tracker,
+https://github.com/numba/numba/issues/7225 and /7802.)
 
 The entry points are compiled without numba's reference counting (``_nrt=False``): they allocate
 nothing (the compiler refuses an allocation there), and the counting would touch every array of
