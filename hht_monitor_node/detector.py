@@ -46,7 +46,7 @@ from msgs_util.errors import fail
 
 from .baseline import Baseline
 from .features import FeatureConfig, invalid_features
-from .novelty import novelty_from_dict
+from .novelty import RANGE_FACTOR, novelty_from_dict
 from .tunables import check_fields, tunable
 
 __all__ = ["CLASSES", "DECISIONS", "UNKNOWN", "LEVELS", "LEVEL_CODES", "FAULTS", "MODES", "MODE_NOTES", "SILENT_TORSION_NOTE", "ScoreModel",
@@ -396,7 +396,11 @@ def _judge(features: dict, cfg: DetectorConfig) -> tuple[Decision, dict]:
     nm = cfg.novelty.get(mode)
     nov = nm.assess(features, cfg.novelty_factor) if nm is not None else None
     reason = ""
-    if nov is not None and nov["novel"]:
+    if nov is not None and nov["novel"] and nov.get("beyond"):
+        b = nov["beyond"]
+        reason = (f"unlike every class the monitor was fitted on: {b['feature']} = {b['value']:.3g} is over "
+                  f"{RANGE_FACTOR:g} x the largest it was fitted on ({b['highest']:.3g})")
+    elif nov is not None and nov["novel"]:
         reason = (f"unlike every class the monitor was fitted on: novelty {nov['distance']:g} > {nov['limit']:g} "
                   f"(nearest {nov['nearest']}; {nov['farthest']} at z = {nov['farthest_z']:g} against "
                   f"{nov['nearest_mean_z']:g} there)")

@@ -73,6 +73,11 @@ which a decided window has whichever way it whirls:
     2X; a rub's harmonics are straight lines along the contact normal; a 2X whirling backward, as
     a misaligned coupling on anisotropic supports can give, is no crack whirl: 0); ``lat_2x_major``,
     ``lat_3x_major``: major semi-axis / ``|Q_1|`` (0 where the order is below the floor);
+    ``lat_2x_roundness``, ``lat_3x_roundness``: minor / major semi-axis of the 2X (3X) orbit ellipse,
+    ``||Q_{+k}| - |Q_{-k}|| / (|Q_{+k}| + |Q_{-k}|)``, in [0, 1], whichever way it whirls (1 a circle,
+    0 a straight line; 0 where the order is below the floor): a rub's own harmonics are straight
+    lines along the contact normal, a breathing crack's 2X an ellipse, so with contact it is the
+    part of the orbit that is not a line that tells a crack;
     ``lat_1x_backward``: ``|Q_{-1}| / |Q_1|``, in [0, 1] (reported; no score uses it: a
     backward 1X orbit is no crack or rub by itself).
 
@@ -106,7 +111,7 @@ LATERAL_KEYS = ("f_rot_hz", "fs_hz", "n_rev", "lat_1x_share", "lat_2x_1x", "lat_
                 "lat_high_snr", "lat_comb_snr", "lat_ring_peak", "lat_subharmonic_share", "lat_subharmonic_snr", "lat_y_2x", "lat_y_3x",
                 "burst_rate", "burst_angle_spread_deg", "burst_energy", "if1x_fluct_y", "if1x_fluct")
 ORBIT_KEYS = ("lat_z_2x", "lat_z_3x", "lat_2x_whirl", "lat_2x_major", "lat_3x_whirl", "lat_3x_major",
-              "lat_1x_backward", "if1x_fluct_z")
+              "lat_2x_roundness", "lat_3x_roundness", "lat_1x_backward", "if1x_fluct_z")
 TORSIONAL_KEYS = ("torsional_hz", "tn_order", "tn_agreement", "tn_damping_ratio", "tors_signal_share", "tors_1x_share",
                   "tors_2x_share", "tors_3x_share", "tors_high_share", "tors_ring_share", "tors_comb_snr",
                   "tors_subharmonic_share", "tors_subharmonic_snr", "tors_ring_peak", "tors_tn_share", "tors_tn_mod_depth",
@@ -203,6 +208,9 @@ def _orbit(y, z, theta, spec, cfg: FeatureConfig) -> dict:
         on = spec.above(float(k), cfg.order_snr_min)
         out[f"lat_{k}x_whirl"] = _ratio(max(0.0, F[k - 1] - B[k - 1]), r1) if on else 0.0
         out[f"lat_{k}x_major"] = _ratio(F[k - 1] + B[k - 1], r1) if on else 0.0
+        # minor / major semi-axis, either sense: the major axis is at least the order's amplitude, which stands
+        # above the floor wherever the order counts
+        out[f"lat_{k}x_roundness"] = _ratio(abs(F[k - 1] - B[k - 1]), F[k - 1] + B[k - 1]) if on else 0.0
     return out
 
 

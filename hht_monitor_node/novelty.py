@@ -24,6 +24,14 @@ novelty measure says when not to trust the class:
 
 ``farthest`` names the feature that adds most to the distance from the nearest class (its
 standardised value and that class' mean), the reason given with an ``unknown`` decision.
+
+The clipping hides one kind of novelty: an order far larger than any the tuning windows held (a
+coupling misalignment whose 2X is seven times the 1X, where the space's reach half of it) would
+count as the most crack-like 2X the models know. So the **order ratios** (``RANGE_FEATURES``: the
+2X and 3X amplitude, major-axis and whirl ratios to the 1X, properties of the motion, not of the
+noise floor, which a noise-free window legitimately drives far beyond the tuning range) are also
+checked unclipped: a window where one exceeds ``RANGE_FACTOR`` (2) times the largest value the
+tuning windows held is novel too (``beyond``: the feature, its value, the largest fitted on).
 """
 from __future__ import annotations
 
@@ -34,12 +42,16 @@ import numpy as np
 
 from msgs_util.errors import fail
 
-__all__ = ["RIDGE", "QUANTILE", "NoveltyModel", "fit_novelty", "novelty_from_dict"]
+__all__ = ["RIDGE", "QUANTILE", "RANGE_FEATURES", "RANGE_FACTOR", "NoveltyModel", "fit_novelty", "novelty_from_dict"]
 
 #: ridge added to each class covariance (z units squared)
 RIDGE = 0.05
 #: the limit is this quantile of the tuning windows' own novelty distance
 QUANTILE = 0.999
+#: order ratios checked unclipped against the largest value of the tuning windows
+RANGE_FEATURES = ("lat_2x_1x", "lat_3x_1x", "lat_2x_major", "lat_3x_major", "lat_2x_whirl", "lat_3x_whirl")
+#: a window is novel where one of them exceeds this x that largest value
+RANGE_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -72,14 +84,27 @@ class NoveltyModel:
                 fail(f"NoveltyModel.classes[{k!r}]", "arrays of other shapes", f"a mean of {n} and a {n}x{n} precision")
             cls[k] = (m, p)
         object.__setattr__(self, "_cls", cls)
+        # the largest value of each order ratio the tuning windows held (z_max back in the feature's units)
+        object.__setattr__(self, "_highest", {k: 10.0 ** (self.center[i] + self.scale[i] * self.z_max[i])
+                                              for i, k in enumerate(self.features) if k in RANGE_FEATURES})
 
     def z(self, features: dict) -> np.ndarray:
         v = np.array([float(features[k]) for k in self.features])
         z = (np.log10(np.maximum(v, self.floor)) - np.asarray(self.center)) / np.asarray(self.scale)
         return np.minimum(np.maximum(z, np.asarray(self.z_min)), np.asarray(self.z_max))
 
+    def beyond(self, features: dict) -> dict | None:
+        """The order ratio farthest beyond ``RANGE_FACTOR`` x the largest value fitted on, or None."""
+        worst, out = 1.0, None
+        for k, hi in self._highest.items():
+            over = float(features[k]) / (RANGE_FACTOR * hi)
+            if over > worst:
+                worst, out = over, {"feature": k, "value": round(float(features[k]), 6), "highest": round(hi, 6)}
+        return out
+
     def assess(self, features: dict, factor: float = 1.0) -> dict:
-        """The window's novelty distance, its limit, the nearest class and the feature farthest from it."""
+        """The window's novelty distance, its limit, the nearest class and the feature farthest from it; and the
+        order ratio beyond the range fitted on (``beyond``), if any."""
         z = self.z(features)
         best, nearest, contrib = math.inf, "", None
         for k, (m, p) in self._cls.items():
@@ -91,10 +116,11 @@ class NoveltyModel:
         dist = math.sqrt(max(best, 0.0))
         i = int(np.argmax(contrib))
         m = self._cls[nearest][0]
-        novel = bool(factor > 0 and dist > factor * self.limit)
+        far = self.beyond(features)
+        novel = bool(factor > 0 and (dist > factor * self.limit or far is not None))
         return {"distance": round(dist, 3), "limit": round(factor * self.limit, 3), "novel": novel,
                 "nearest": nearest, "farthest": self.features[i], "farthest_z": round(float(z[i]), 2),
-                "nearest_mean_z": round(float(m[i]), 2)}
+                "nearest_mean_z": round(float(m[i]), 2), "beyond": far}
 
     def as_dict(self) -> dict:
         return {"features": list(self.features), "center": list(self.center), "scale": list(self.scale),

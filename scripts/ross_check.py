@@ -333,8 +333,8 @@ def run_monitor(py: str, npz_dir: Path, out: Path, root: Path = REPO) -> dict:
     return {"archive_rc": p.returncode, "archive_summary": summary, "files": files}
 
 
-FEATURES = ("lat_2x_1x", "lat_2x_whirl", "lat_2x_major", "lat_comb_snr", "lat_subharmonic_snr", "lat_1x_backward",
-            "lat_3x_1x", "lat_high_share")
+FEATURES = ("lat_2x_1x", "lat_2x_whirl", "lat_2x_major", "lat_2x_roundness", "lat_comb_snr", "lat_subharmonic_snr",
+            "lat_1x_backward", "lat_3x_1x", "lat_high_share")
 CLASSES = ("healthy", "crack", "rub", "crack_rub", "unknown")
 
 

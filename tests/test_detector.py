@@ -181,7 +181,8 @@ def test_features_are_scale_free(paper_windows):
 #: features that are energy shares or ratios of orders (not the ratios to a numerical noise floor, which at
 #: 1e-12 of the signal is no property of the motion)
 _MOTION_FEATURES = ("lat_1x_share", "lat_2x_1x", "lat_3x_1x", "lat_2x_whirl", "lat_2x_major", "lat_3x_whirl",
-                    "lat_3x_major", "lat_1x_backward", "lat_subharmonic_share", "tors_1x_share", "tors_2x_share",
+                    "lat_3x_major", "lat_2x_roundness", "lat_3x_roundness", "lat_1x_backward", "lat_subharmonic_share",
+                    "tors_1x_share", "tors_2x_share",
                     "tors_high_share", "tors_ring_share", "tors_tn_share", "tn_agreement", "torsional_hz")
 
 

@@ -14,7 +14,7 @@ import pytest
 from hht_monitor_node.baseline import SIGMA_MIN, Baseline
 from hht_monitor_node.detector import UNKNOWN, Detector, DetectorConfig, classify_window, contact_evidence
 from hht_monitor_node.features import FEATURE_KEYS, FeatureConfig, invalid_features, window_features
-from hht_monitor_node.novelty import NoveltyModel
+from hht_monitor_node.novelty import RANGE_FACTOR, NoveltyModel
 
 F_ROT = 14.64
 FS = 360.0 * F_ROT
@@ -91,6 +91,31 @@ def test_an_order_counts_only_above_the_noise_floor():
         else:
             assert f["lat_2x_1x"] == pytest.approx(want, rel=0.05)
             assert f["lat_2x_major"] == pytest.approx(want, rel=0.05)
+
+
+@pytest.mark.parametrize("order", [2, 3])
+@pytest.mark.parametrize("a,b,sense", [(0.3, 0.3, 1.0), (0.3, 0.3, -1.0), (0.3, 0.0, 1.0), (0.3, 0.1, 1.0),
+                                       (0.3, 0.1, -1.0), (0.2, 0.15, 1.0)])
+def test_the_roundness_of_an_order_is_its_minor_over_major_semi_axis(order, a, b, sense):
+    """The k-th order's orbit an ellipse of semi-axes a (along y) and b (along z), traced forward or backward,
+    over a forward 1X circle of 1: the roundness is b / a whichever way it whirls (1 a circle, 0 a straight
+    line), the major ratio is a, the whirl ratio is b forward and 0 backward; noise-free, so closed forms."""
+    y = np.cos(TH) + a * np.cos(order * TH + 0.4)
+    z = np.sin(TH) + sense * b * np.sin(order * TH + 0.4)
+    f = window_features(y, z, None, FS, F_ROT)
+    assert f[f"lat_{order}x_roundness"] == pytest.approx(b / a, rel=1e-6, abs=1e-9)
+    assert f[f"lat_{order}x_major"] == pytest.approx(a, rel=1e-6)
+    assert f[f"lat_{order}x_whirl"] == pytest.approx(b if sense > 0 else 0.0, rel=1e-6, abs=1e-9)
+
+
+def test_the_roundness_of_an_order_below_the_floor_is_zero():
+    """A 3X at -80 dB of the 1X under 30 dB of noise is not in the window: its roundness is 0, not the
+    roundness of a noise ellipse (which is anywhere in [0, 1])."""
+    rng = np.random.default_rng(5)
+    y = _noisy(np.cos(TH) + 1e-4 * np.cos(3 * TH), 30.0, rng)
+    z = _noisy(np.sin(TH) + 1e-4 * np.sin(3 * TH), 30.0, rng)
+    f = window_features(y, z, None, FS, F_ROT)
+    assert f["lat_3x_roundness"] == 0.0 and f["lat_2x_roundness"] == 0.0
 
 
 # ----------------------------------------------------------------------------- contact evidence
@@ -197,6 +222,39 @@ def test_a_window_unlike_every_tuning_class_is_unknown_with_the_reason():
     det = Detector(tight)
     before = dict(det.active)
     assert det.update(f).decision == UNKNOWN and det.active == before
+
+
+def test_an_order_ratio_beyond_twice_the_largest_fitted_on_is_novel_though_clipping_hides_it():
+    """Clipped, any value beyond the tuning range counts as the extreme seen (distance 0 here); an order ratio
+    over RANGE_FACTOR x the largest value fitted on is novel all the same, a noise-floor ratio is not."""
+    eye = np.eye(2).tolist()
+    m = NoveltyModel(features=("lat_2x_1x", "lat_high_snr"), center=(0.0, 0.0), scale=(0.5, 0.5),
+                     z_min=(-2.0, -2.0), z_max=(0.6, 0.6), floor=1e-6,
+                     classes={"c": {"mean": [0.6, 0.6], "precision": eye}}, limit=3.0)
+    highest = 10 ** 0.3                                   # c + s z_max = 0.3 decades: 2.0 (as the space's 2X)
+    at_edge = m.assess({"lat_2x_1x": highest, "lat_high_snr": highest})
+    assert at_edge["distance"] == pytest.approx(0.0, abs=1e-9) and not at_edge["novel"]
+    assert at_edge["beyond"] is None
+    just_in = m.assess({"lat_2x_1x": 0.99 * RANGE_FACTOR * highest, "lat_high_snr": 1e6})
+    assert not just_in["novel"] and just_in["distance"] == pytest.approx(0.0, abs=1e-9)
+    r = m.assess({"lat_2x_1x": 7.06, "lat_high_snr": 1.0e6})
+    assert r["distance"] == pytest.approx(0.0, abs=1e-9) and r["novel"]
+    assert r["beyond"] == {"feature": "lat_2x_1x", "value": 7.06, "highest": pytest.approx(highest, rel=1e-6)}
+    assert not m.assess({"lat_2x_1x": 7.06, "lat_high_snr": 1.0}, factor=0.0)["novel"]      # 0: never
+
+
+def test_a_2x_seven_times_the_1x_is_unknown_not_the_strongest_crack():
+    """A 2X seven times the 1X (a severe coupling misalignment: the independent simulator's, a backward 2X
+    circle), far beyond the 2X of the tuning space (at most half the 1X from a misalignment, twice from a
+    crack): unknown, with the reason naming the ratio, not crack."""
+    rng = np.random.default_rng(6)
+    y = _noisy(np.cos(TH) + 7.0 * np.cos(2 * TH + 0.2), 30.0, rng)
+    z = _noisy(np.sin(TH) - 7.0 * np.sin(2 * TH + 0.2), 30.0, rng)
+    f = window_features(y, z, None, FS, F_ROT)
+    assert f["lat_2x_1x"] == pytest.approx(7.0, rel=0.02)
+    d = classify_window(f)
+    assert d.decision == UNKNOWN, d.as_dict()
+    assert d.novelty["beyond"]["feature"] in ("lat_2x_1x", "lat_2x_major") and "largest it was fitted on" in d.reason
 
 
 def test_the_paper_cases_are_not_novel():

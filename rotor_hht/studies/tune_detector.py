@@ -35,7 +35,7 @@ _LATERAL = ("lat_1x_share", "lat_2x_1x", "lat_3x_1x", "lat_high_share", "lat_hig
             "lat_subharmonic_share", "lat_subharmonic_snr", "burst_energy")
 #: not lat_1x_backward: a backward 1X whirl is no sign of a crack or a rub by itself (anisotropic supports, a probe
 #: mounted the other way), and a 1X-only orbit is healthy whichever way it whirls
-_ORBIT = ("lat_2x_whirl", "lat_2x_major", "lat_3x_whirl", "lat_3x_major")
+_ORBIT = ("lat_2x_whirl", "lat_2x_major", "lat_3x_whirl", "lat_3x_major", "lat_2x_roundness", "lat_3x_roundness")
 _TORSION = ("tors_1x_share", "tors_2x_share", "tors_3x_share", "tors_high_share", "tors_ring_share",
             "tors_comb_snr", "tors_subharmonic_share", "tors_subharmonic_snr", "tors_tn_share", "tn_agreement")
 #: candidate features of each mode
