@@ -216,8 +216,8 @@ class DetectorConfig:
                                        "least this x their median (white noise: 4.2 +- 1.0, at most 9.1 in 400 "
                                        "windows)", lo=1.0, hi=1e9)
     novelty_factor: float = tunable(1.0, "a window is unknown when its novelty distance exceeds this x the limit "
-                                    "fitted on the tuning windows (their 99.9 % quantile); 0 = never", lo=0.0,
-                                    hi=100.0)
+                                    "fitted on the tuning windows (their 99.9 % quantile), or an order ratio exceeds "
+                                    f"{RANGE_FACTOR:g} x the largest they held; 0 = never", lo=0.0, hi=100.0)
     baseline_windows: int = tunable(8, "per-machine baseline: the first this many decided windows; later windows "
                                     "report their change from it (0 = no baseline)", "windows", lo=0, hi=100000,
                                     runtime=False)
