@@ -25,6 +25,13 @@ ends it :data:`BACKSTOP_S` later (faulthandler prints the stacks just before). A
 ends the process at once; one within :data:`REPEAT_S` of the first counts as the same request
 (a terminal's Ctrl-C reaches the whole process group, and a launcher may forward it too).
 
+**Nothing is imported in a handler**: a signal that arrives while the main thread waits for a
+module lock held by another thread (a lazy import in a callback, say) runs the handler inside
+``importlib``'s lock acquisition, and an import there replaces and removes the thread's entry in
+importlib's table of blocked threads, so the interrupted import fails with a ``KeyError`` (the
+node then ended with exit 1 and a traceback). ``faulthandler`` and the timer's ``ctypes`` are
+therefore loaded when the handlers are installed.
+
 **Exit code of a forced end** (watchdog or second signal): 0 when the node had not started
 running yet or had finished its own cleanup (recording closed, last log lines out) and only the
 middleware's teardown was cut short -- nothing of the node's is lost, and the other participants
@@ -33,6 +40,7 @@ its summary: every complete chunk is still readable, ``rotor-hht bag recover``).
 """
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import sys
@@ -60,11 +68,19 @@ class _ExitTimer:
 
     glibc runs the notification in a thread of its own, which never touches the interpreter, so
     the process ends even while another thread holds the interpreter lock in a blocked C call.
-    Linux/glibc only; :meth:`arm` returns False where it cannot be set up."""
+    Linux/glibc only; :meth:`arm` returns False where :meth:`prepare` could not set it up."""
 
     def __init__(self):
         self._timer = None
         self._lib = None
+
+    def prepare(self) -> None:
+        """Load ctypes and look up the libc calls now, not in a signal handler (see the module notes)."""
+        if sys.platform == "linux" and self._lib is None:
+            try:
+                self._setup()
+            except (OSError, AttributeError, TypeError, ValueError):
+                pass
 
     def _setup(self):
         import ctypes
@@ -85,12 +101,11 @@ class _ExitTimer:
         self._ct, self._event, self._itimerspec, self._lib = ctypes, event, itimerspec, lib
 
     def arm(self, deadline: float, code: int) -> bool:
-        """(Re)arm: ``_exit(code)`` at ``time.monotonic()`` == ``deadline``."""
-        if sys.platform != "linux":
+        """(Re)arm: ``_exit(code)`` at ``time.monotonic()`` == ``deadline``; False without :meth:`prepare`
+        having found the libc calls (it is called from a signal handler, so it imports nothing)."""
+        if sys.platform != "linux" or self._lib is None:
             return False
         try:
-            if self._lib is None:
-                self._setup()
             ct, lib = self._ct, self._lib
             self.disarm()
             ev = self._event()
@@ -137,6 +152,7 @@ class StopSignals:
         self._first_at: float | None = None
         self._armed = threading.Event()
         self._timer = _ExitTimer()
+        self._timer.prepare()
         self._previous = {s: signal.signal(s, self._handle) for s in signals}
 
     @classmethod
@@ -170,17 +186,13 @@ class StopSignals:
         self.deadline = time.monotonic() + self.timeout_s
         if not self._timer.arm(self.deadline + BACKSTOP_S, self.exit_code):
             try:                         # no POSIX timer: faulthandler's thread exits (code 1)
-                import faulthandler
-
                 faulthandler.dump_traceback_later(self.timeout_s + BACKSTOP_S, exit=True)
-            except (ImportError, RuntimeError, ValueError, OSError):
+            except (RuntimeError, ValueError, OSError):
                 pass
         else:
             try:                         # where it hung, if the interpreter lock is held
-                import faulthandler
-
                 faulthandler.dump_traceback_later(self.timeout_s + BACKSTOP_S / 2, exit=False)
-            except (ImportError, RuntimeError, ValueError, OSError):
+            except (RuntimeError, ValueError, OSError):
                 pass
         threading.Thread(target=self._watch, name="shutdown-watchdog", daemon=True).start()
 

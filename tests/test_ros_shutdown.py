@@ -90,6 +90,34 @@ def test_second_signal_ends_at_once():
     assert p.returncode == 1 and "SIGTERM again: exiting with 1" in err, (p.returncode, err)
 
 
+_IMPORTING = textwrap.dedent("""
+    import os, signal, sys, threading, time
+    sys.path.insert(0, {root!r})
+    sys.path.insert(0, {mods!r})
+    from msgs_util import signals as S
+    stop = S.StopSignals.install("child", timeout_s=30)
+    stop.enter(S.RUNNING)
+    threading.Thread(target=__import__, args=("slowmod",)).start()   # holds slowmod's module lock 1 s
+    time.sleep(0.2)
+    before = set(sys.modules)
+    threading.Timer(0.3, os.kill, (os.getpid(), signal.{sig})).start()
+    import slowmod                      # waits for that lock in importlib when the signal arrives
+    print("imported", stop.stopped, sorted(set(sys.modules) - before - {{"slowmod"}}), flush=True)
+""")
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_a_signal_during_an_import_that_waits_for_a_module_lock(tmp_path, sig):
+    """The handler runs inside importlib's lock acquisition; an import in it made the waiting import fail
+    with a KeyError (importlib's table of blocked threads lost the entry), and the node ended with 1.
+    The import completes, the stop is requested, and the handler loaded no module."""
+    (tmp_path / "slowmod.py").write_text("import time\ntime.sleep(1.0)\n")
+    code = _IMPORTING.format(root=str(ROOT), mods=str(tmp_path), sig=sig)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and "Traceback" not in p.stderr, (p.returncode, p.stderr)
+    assert p.stdout.strip() == "imported True []", p.stdout
+
+
 @pytest.mark.ros
 def test_both_nodes_stopped_together_thirty_times():
     """30 pairs (fake simulator, real monitor recording to MCAP), SIGINT and SIGTERM alternating, sent to
