@@ -12,7 +12,7 @@ import struct
 
 import numpy as np
 
-from msgs_util.chunk import Chunk, MessageError, _labels_and_sizes, unpack_chunk
+from msgs_util.chunk import Chunk, MessageError, _labels_and_sizes, chunk_from_fields
 
 # --------------------------------------------------------------------------- CDR (raw bytes)
 
@@ -61,8 +61,17 @@ class _Obj:
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.__dict__.items())})"
 
 
-def decode_float64_multiarray_cdr(buf: bytes | memoryview) -> _Obj:
-    """Decode CDR bytes of a Float64MultiArray into an attribute object (``data`` is a numpy view)."""
+_STRUCTS = {"<": (struct.Struct("<I"), struct.Struct("<II")), ">": (struct.Struct(">I"), struct.Struct(">II"))}
+
+
+def _need(body, pos: int, k: int, what: str) -> None:
+    if pos + k > len(body):
+        raise MessageError(f"cdr.{what}", f"{len(body)} body bytes", f"at least {pos + k}", "truncated message")
+
+
+def _decode(buf) -> tuple[list, int, np.ndarray]:
+    """The fields of a Float64MultiArray's CDR bytes: [(label, size, stride) per dimension], data_offset,
+    data (a numpy view of the bytes); MessageError where the bytes are not such a message."""
     mv = memoryview(buf)
     if len(mv) < 4:
         raise MessageError("cdr", f"{len(mv)} bytes", "a CDR encapsulation header of 4 bytes")
@@ -73,52 +82,54 @@ def decode_float64_multiarray_cdr(buf: bytes | memoryview) -> _Obj:
         endian = ">"
     else:
         raise MessageError("cdr.encapsulation", kind.hex(), "0001 (CDR_LE) or 0000 (CDR_BE)")
-    u32 = struct.Struct(endian + "I")
+    u32, u32x2 = _STRUCTS[endian]
     body = mv[4:]
-    pos = 0
-
-    def need(k: int, what: str):
-        if pos + k > len(body):
-            raise MessageError(f"cdr.{what}", f"{len(body)} body bytes", f"at least {pos + k}",
-                               "truncated message")
-
-    def align(a: int):
-        nonlocal pos
-        pos += (-pos) % a
-
-    need(4, "layout.dim.length")
-    ndim = u32.unpack_from(body, pos)[0]
-    pos += 4
+    _need(body, 0, 4, "layout.dim.length")
+    ndim = u32.unpack_from(body, 0)[0]
+    pos = 4
     if ndim > 64:
         raise MessageError("layout.dim", f"{ndim} dimensions", "a small number (corrupt message?)")
     dims = []
     for i in range(ndim):
-        align(4)
-        need(4, f"layout.dim[{i}].label")
+        pos += (-pos) % 4
+        _need(body, pos, 4, f"layout.dim[{i}].label")
         ln = u32.unpack_from(body, pos)[0]
         pos += 4
-        need(ln, f"layout.dim[{i}].label")
+        _need(body, pos, ln, f"layout.dim[{i}].label")
         raw = bytes(body[pos:pos + ln])
         pos += ln
         label = raw[:-1].decode("utf-8", "replace") if raw.endswith(b"\x00") else raw.decode("utf-8", "replace")
-        align(4)
-        need(8, f"layout.dim[{i}].size")
-        size, stride = struct.unpack_from(endian + "II", body, pos)
+        pos += (-pos) % 4
+        _need(body, pos, 8, f"layout.dim[{i}].size")
+        size, stride = u32x2.unpack_from(body, pos)
         pos += 8
-        dims.append(_Obj(label=label, size=size, stride=stride))
-    align(4)
-    need(8, "layout.data_offset")
-    data_offset, count = struct.unpack_from(endian + "II", body, pos)
+        dims.append((label, size, stride))
+    pos += (-pos) % 4
+    _need(body, pos, 8, "layout.data_offset")
+    data_offset, count = u32x2.unpack_from(body, pos)
     pos += 8
     if count:
-        align(8)
-    need(8 * count, "data")
+        pos += (-pos) % 8
+    _need(body, pos, 8 * count, "data")
     data = np.frombuffer(body, dtype=endian + "f8", count=count, offset=pos) if count else np.empty(0)
-    return _Obj(layout=_Obj(dim=dims, data_offset=data_offset), data=data)
+    return dims, data_offset, data
+
+
+def decode_float64_multiarray_cdr(buf: bytes | memoryview) -> _Obj:
+    """Decode CDR bytes of a Float64MultiArray into an attribute object (``data`` is a numpy view)."""
+    dims, data_offset, data = _decode(buf)
+    return _Obj(layout=_Obj(dim=[_Obj(label=lb, size=sz, stride=st) for lb, sz, st in dims],
+                            data_offset=data_offset), data=data)
 
 
 def chunk_from_cdr(buf: bytes | memoryview) -> Chunk:
-    """``unpack_chunk`` of serialized CDR bytes (e.g. from a raw subscription or an MCAP message)."""
-    return unpack_chunk(decode_float64_multiarray_cdr(buf))
-
-
+    """``unpack_chunk`` of serialized CDR bytes (e.g. from a raw subscription or an MCAP message): the same
+    checks in the same order, straight from the decoded fields (every size is an unsigned 32-bit integer
+    by construction)."""
+    dims, data_offset, data = _decode(buf)
+    if len(dims) != 2:
+        raise MessageError("layout.dim", f"{len(dims)} dimensions", "exactly 2: dim[0] 'sample', dim[1] 'channel'")
+    if data_offset != 0:
+        raise MessageError("layout.data_offset", data_offset, "0")
+    (l0, n, s0), (l1, c, s1) = dims
+    return chunk_from_fields(l0, l1, n, c, s0, s1, data)

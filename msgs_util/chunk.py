@@ -63,6 +63,29 @@ MAX_EXACT_INDEX = 2 ** 53            # float64 holds every integer below this ex
 
 # --------------------------------------------------------------------------- Chunk
 
+def _check_names(channels: tuple, units: tuple) -> None:
+    """The channel names and units of a Chunk, or the MessageError of the first one at fault."""
+    if not channels:
+        raise MessageError("Chunk.channels", channels, "at least one channel name")
+    for n in channels:
+        if not isinstance(n, str) or not _NAME_RE.match(n):
+            raise MessageError("Chunk.channels", n, "names matching [A-Za-z_][A-Za-z0-9_]*")
+        if n in RESERVED_NAMES:
+            raise MessageError("Chunk.channels", n, "names other than 'sample_index' and 'time' "
+                               "(those wire columns are added by pack_chunk)")
+    if len(set(channels)) != len(channels):
+        raise MessageError("Chunk.channels", channels, "unique names")
+    if len(units) != len(channels):
+        raise MessageError("Chunk.units", units, f"{len(channels)} units, one per channel")
+    for u in units:
+        if not isinstance(u, str) or not _UNIT_RE.match(u):
+            raise MessageError("Chunk.units", u, "units matching [A-Za-z0-9_/*^.%+-]+ ('1' if dimensionless)")
+
+
+#: only names that passed are cached (a raise is not): a stream's chunks are checked once
+_check_names_cached = functools.lru_cache(maxsize=64)(_check_names)
+
+
 @dataclass(eq=False)
 class Chunk:
     """N consecutive samples of the signal channels of one stream.
@@ -83,21 +106,10 @@ class Chunk:
     def __post_init__(self):
         self.channels = tuple(self.channels)
         self.units = tuple(self.units)
-        if not self.channels:
-            raise MessageError("Chunk.channels", self.channels, "at least one channel name")
-        for n in self.channels:
-            if not isinstance(n, str) or not _NAME_RE.match(n):
-                raise MessageError("Chunk.channels", n, "names matching [A-Za-z_][A-Za-z0-9_]*")
-            if n in RESERVED_NAMES:
-                raise MessageError("Chunk.channels", n, "names other than 'sample_index' and 'time' "
-                                   "(those wire columns are added by pack_chunk)")
-        if len(set(self.channels)) != len(self.channels):
-            raise MessageError("Chunk.channels", self.channels, "unique names")
-        if len(self.units) != len(self.channels):
-            raise MessageError("Chunk.units", self.units, f"{len(self.channels)} units, one per channel")
-        for u in self.units:
-            if not isinstance(u, str) or not _UNIT_RE.match(u):
-                raise MessageError("Chunk.units", u, "units matching [A-Za-z0-9_/*^.%+-]+ ('1' if dimensionless)")
+        try:
+            _check_names_cached(self.channels, self.units)     # a stream repeats its names
+        except TypeError:                                      # not hashable: no name is valid then
+            _check_names(self.channels, self.units)
         fs = float(self.fs)
         if not (math.isfinite(fs) and fs > 0):
             raise MessageError("Chunk.fs", self.fs, "a positive finite sample rate in Hz")
@@ -348,6 +360,18 @@ def unpack_chunk(msg: Any) -> Chunk:
     c = _as_uint(_get(dims[1], "size", "layout.dim[1].size"), "layout.dim[1].size")
     s0 = _as_uint(_get(dims[0], "stride", "layout.dim[0].stride"), "layout.dim[0].stride")
     s1 = _as_uint(_get(dims[1], "stride", "layout.dim[1].stride"), "layout.dim[1].stride")
+    return _chunk_of(fs, meta, channels, units, n, c, s0, s1, _get(msg, "data", "data"))
+
+
+def chunk_from_fields(l0: str, l1: str, n: int, c: int, s0: int, s1: int, data) -> Chunk:
+    """:func:`unpack_chunk` of a message whose two dimensions and ``data_offset`` 0 were checked and whose
+    sizes and strides are unsigned 32-bit integers already (the CDR decoder's): the same checks from
+    the labels on, without the message object's field look-ups."""
+    fs, meta, channels, units = _parse_labels(l0, l1)
+    return _chunk_of(fs, meta, channels, units, n, c, s0, s1, data)
+
+
+def _chunk_of(fs, meta, channels, units, n, c, s0, s1, data) -> Chunk:
     if c != len(channels) + 2:
         raise MessageError("layout.dim[1].size", c,
                            f"{len(channels) + 2} (the number of columns named in layout.dim[1].label)",
@@ -358,7 +382,7 @@ def unpack_chunk(msg: Any) -> Chunk:
         raise MessageError("layout.dim[1].stride", s1, f"{c} (= dim[1].size, row-major)")
     if s0 != n * c:
         raise MessageError("layout.dim[0].stride", s0, f"{n * c} (= dim[0].size * dim[1].size)")
-    data = _as_float_array(_get(msg, "data", "data"), "data")
+    data = _as_float_array(data, "data")
     if data.size != n * c:
         raise MessageError("data", f"{data.size} values", f"{n * c} (= dim[0].size * dim[1].size = {n} x {c})")
     table = data.reshape(n, c)
@@ -367,6 +391,16 @@ def unpack_chunk(msg: Any) -> Chunk:
     if not _rows_in_order(idx, tt, n, fs):
         _check_rows(idx, tt, n, c, fs)                  # the exact test, row by row
     return Chunk(channels, units, fs, int(idx[0]), float(tt[0]), table[:, 2:].copy(), meta)
+
+
+@functools.lru_cache(maxsize=16)
+def _ramp(n: int, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """0, 1, .., n - 1 and those over fs (read-only): a stream's chunks have one or two lengths."""
+    k = np.arange(n, dtype=np.float64)
+    kf = k / fs
+    k.setflags(write=False)
+    kf.setflags(write=False)
+    return k, kf
 
 
 _EPS8 = 8 * np.finfo(np.float64).eps
@@ -379,14 +413,14 @@ def _rows_in_order(idx: np.ndarray, tt: np.ndarray, n: int, fs: float) -> bool:
     first = float(idx[0])
     if not (math.isfinite(first) and first.is_integer() and 0 <= first and first + n - 1 < MAX_EXACT_INDEX):
         return False
-    k = np.arange(n, dtype=np.float64)
-    if not np.array_equal(idx, first + k):
+    k, kf = _ramp(n, fs)
+    if not bool((idx == first + k).all()):
         return False
     t0 = float(tt[0])
     if not math.isfinite(t0):
         return False
     # the smallest tolerance of any row (|ideal| >= 1 only widens it): within it, every row is within its own
-    return bool(np.max(np.abs(tt - (t0 + k / fs))) <= 1e-6 / fs + _EPS8)
+    return bool(np.abs(tt - (t0 + kf)).max() <= 1e-6 / fs + _EPS8)
 
 
 def _check_rows(idx: np.ndarray, tt: np.ndarray, n: int, c: int, fs: float) -> None:

@@ -293,6 +293,18 @@ def test_bench_offline_reports_the_rate(tmp_path, recording):
     assert r["ok"] == all(r["met"].values())
 
 
+def test_bench_offline_finds_the_reference_bag_of_its_source_tree(tmp_path, monkeypatch):
+    """Without a file, bench-offline times the crack_rub bag of the tree the module lies in (the checkout,
+    which holds bags/ beside rotor_hht/), whatever the working directory."""
+    from pathlib import Path
+
+    from rotor_hht.benchmarks import offline_bench
+    root = Path(__file__).resolve().parents[1]
+    monkeypatch.setattr(offline_bench, "__file__", str(root / "rotor_hht" / "benchmarks" / "offline_bench.py"))
+    monkeypatch.chdir(tmp_path)
+    assert offline_bench._default_bench_recording(tmp_path) == root / "bags" / "paper_crack_rub.mcap"
+
+
 def test_fast_result_encoder_matches_mcap_ros2(recording):
     from mcap_ros2._dynamic import serialize_dynamic
 

@@ -271,6 +271,26 @@ def test_malformed_raises_message_error_naming_field(case):
     assert text.startswith(field) and "allowed:" in text and "got" in text
 
 
+#: the malformed cases a Float64MultiArray's CDR bytes can carry (every field present, sizes unsigned, data floats)
+CDR_BAD = sorted(k for k in BAD if k not in {
+    "no layout", "no dim", "no data", "dim0 label missing", "label not str", "dim0 size negative",
+    "dim0 size float", "data not numeric", "data bytes"})
+
+
+@pytest.mark.parametrize("case", CDR_BAD)
+def test_malformed_cdr_bytes_name_the_same_field(case):
+    """chunk_from_cdr reads the fields straight from the bytes (not through a message object): each malformed
+    message, serialized by mcap_ros2's encoder, is refused naming the field unpack_chunk names."""
+    from mcap_ros2._dynamic import serialize_dynamic
+    enc = serialize_dynamic(MSG_TYPE, msg_defs.full_text(MSG_TYPE))[MSG_TYPE]
+    mutate, field = BAD[case]
+    d = _mut(mutate)
+    d["data"] = [float(v) for v in d["data"]]
+    with pytest.raises(MessageError) as e:
+        chunk_from_cdr(enc(d))
+    assert e.value.field == field, str(e.value)
+
+
 def test_unknown_version_message_names_both():
     with pytest.raises(MessageError) as e:
         unpack_chunk(_mut(_dim(0, "label", "sample;v=7;fs=5270.4")))

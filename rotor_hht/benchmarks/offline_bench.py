@@ -35,7 +35,7 @@ def _machine() -> str:
 def _default_bench_recording(tmpdir: Path) -> Path:
     """The crack_rub reference bag (bags/ of the source tree or the working directory), else the same
     recording simulated now (as scripts/make_bags.py writes it, without its zstd compression)."""
-    for base in (Path(__file__).resolve().parent.parent, Path.cwd()):
+    for base in (Path(__file__).resolve().parents[2], Path.cwd()):
         ref = base / "bags" / "paper_crack_rub.mcap"
         if ref.is_file():
             return ref
