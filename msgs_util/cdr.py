@@ -12,7 +12,7 @@ import struct
 
 import numpy as np
 
-from msgs_util.chunk import Chunk, MessageError, _labels_and_sizes, chunk_from_fields
+from msgs_util.chunk import Chunk, MessageError, _labels_and_sizes, check_data_offset, check_dim_count, chunk_from_fields
 
 # --------------------------------------------------------------------------- CDR (raw bytes)
 
@@ -127,9 +127,7 @@ def chunk_from_cdr(buf: bytes | memoryview) -> Chunk:
     checks in the same order, straight from the decoded fields (every size is an unsigned 32-bit integer
     by construction)."""
     dims, data_offset, data = _decode(buf)
-    if len(dims) != 2:
-        raise MessageError("layout.dim", f"{len(dims)} dimensions", "exactly 2: dim[0] 'sample', dim[1] 'channel'")
-    if data_offset != 0:
-        raise MessageError("layout.data_offset", data_offset, "0")
+    check_dim_count(len(dims))
+    check_data_offset(data_offset)
     (l0, n, s0), (l1, c, s1) = dims
     return chunk_from_fields(l0, l1, n, c, s0, s1, data)

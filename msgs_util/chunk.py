@@ -347,12 +347,8 @@ def unpack_chunk(msg: Any) -> Chunk:
         dims = list(dims)
     except TypeError:
         raise MessageError("layout.dim", type(dims).__name__, "a list of 2 MultiArrayDimension") from None
-    if len(dims) != 2:
-        raise MessageError("layout.dim", f"{len(dims)} dimensions",
-                           "exactly 2: dim[0] 'sample', dim[1] 'channel'")
-    offset = _as_uint(_get(layout, "data_offset", "layout.data_offset"), "layout.data_offset")
-    if offset != 0:
-        raise MessageError("layout.data_offset", offset, "0")
+    check_dim_count(len(dims))
+    check_data_offset(_as_uint(_get(layout, "data_offset", "layout.data_offset"), "layout.data_offset"))
     l0 = _get(dims[0], "label", "layout.dim[0].label")
     l1 = _get(dims[1], "label", "layout.dim[1].label")
     fs, meta, channels, units = _parse_labels(l0, l1)
@@ -361,6 +357,18 @@ def unpack_chunk(msg: Any) -> Chunk:
     s0 = _as_uint(_get(dims[0], "stride", "layout.dim[0].stride"), "layout.dim[0].stride")
     s1 = _as_uint(_get(dims[1], "stride", "layout.dim[1].stride"), "layout.dim[1].stride")
     return _chunk_of(fs, meta, channels, units, n, c, s0, s1, _get(msg, "data", "data"))
+
+
+def check_dim_count(ndim: int) -> None:
+    """The wire format has exactly two dimensions (sample, channel)."""
+    if ndim != 2:
+        raise MessageError("layout.dim", f"{ndim} dimensions", "exactly 2: dim[0] 'sample', dim[1] 'channel'")
+
+
+def check_data_offset(offset: int) -> None:
+    """The wire format's data start at offset 0."""
+    if offset != 0:
+        raise MessageError("layout.data_offset", offset, "0")
 
 
 def chunk_from_fields(l0: str, l1: str, n: int, c: int, s0: int, s1: int, data) -> Chunk:

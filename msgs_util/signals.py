@@ -25,9 +25,9 @@ ends it :data:`BACKSTOP_S` later (faulthandler prints the stacks just before). A
 ends the process at once; one within :data:`REPEAT_S` of the first counts as the same request
 (a terminal's Ctrl-C reaches the whole process group, and a launcher may forward it too).
 
-**Nothing is imported in a handler**: a signal that arrives while the main thread waits for a
-module lock held by another thread (a lazy import in a callback, say) runs the handler inside
-``importlib``'s lock acquisition, and an import there replaces and removes the thread's entry in
+**Nothing is imported in a handler**: a signal that arrives while the main thread is importing a
+module (a lazy import in a callback, say) can run the handler inside ``importlib``'s module-lock
+acquisition (every time when that lock is held by another thread and the import waits), and an import there replaces and removes the thread's entry in
 importlib's table of blocked threads, so the interrupted import fails with a ``KeyError`` (the
 node then ended with exit 1 and a traceback). ``faulthandler`` and the timer's ``ctypes`` are
 therefore loaded when the handlers are installed.
