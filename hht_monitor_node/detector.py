@@ -133,16 +133,19 @@ class ScoreModel:
             fail("ScoreModel.scale", self.scale, "numbers > 0")
         _finite("ScoreModel.bias", self.bias)
         _finite("ScoreModel.floor", self.floor, 0.0, 1.0, lo_open=True)
+        object.__setattr__(self, "_rows", tuple(          # per feature, with its threshold and weight per decade
+            (name, c, s, w, lo, hi, 10.0 ** c, w / s) for name, c, s, w, lo, hi in
+            zip(self.features, self.center, self.scale, self.weights, self.z_min, self.z_max)))
 
     def terms(self, features: dict) -> list[dict]:
         """The evidence of each feature (its logit term and the numbers behind it)."""
         out = []
-        for name, c, s, w, lo, hi in zip(self.features, self.center, self.scale, self.weights, self.z_min,
-                                         self.z_max):
+        floor = self.floor
+        for name, c, s, w, lo, hi, threshold, weight in self._rows:
             v = float(features[name])
-            z = min(max((math.log10(max(v, self.floor)) - c) / s, lo), hi)
+            z = min(max((math.log10(max(v, floor)) - c) / s, lo), hi)
             t = w * z
-            out.append({"feature": name, "value": v, "threshold": 10.0 ** c, "weight": w / s,
+            out.append({"feature": name, "value": v, "threshold": threshold, "weight": weight,
                         "contribution": t, "evidence": _sigmoid(t), "fired": t >= 1.0})
         return out
 

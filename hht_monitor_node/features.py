@@ -95,7 +95,7 @@ import numpy as np
 from msgs_util.errors import fail
 
 from .feature_config import HIGH_ORDER, FeatureConfig
-from .hht import hht
+from .hht import hht_many, moments
 from .hht._checks import check_rate, check_signal
 from .hht_features import bursts, if_fluct, tn_features
 from .orders import OrderBasis, order_spectrum, shaft_angle_rad, whirl_components
@@ -124,8 +124,8 @@ FEATURE_KEYS = LATERAL_KEYS + ORBIT_KEYS + TORSIONAL_KEYS
 
 def _normalise(x: np.ndarray) -> np.ndarray:
     """``(x - mean) / std``; zeros when x is flat (its variation at the rounding level of its offset)."""
-    c = x - x.mean()
-    s = float(np.std(c))
+    c = x - moments.mean(x)
+    s = moments.std(c)
     peak = float(np.max(np.abs(x))) if x.size else 0.0
     if not math.isfinite(s) or s == 0.0 or s <= 1e-12 * peak:
         return np.zeros_like(c)
@@ -188,19 +188,19 @@ def _lateral_orders(chans: list, theta, n_rev, hi, E, cfg: FeatureConfig) -> tup
     sub = _subharmonic(spec)
     f["lat_subharmonic_share"], f["lat_subharmonic_snr"] = spec.excess(sub), spec.snr(sub)
     rows = [n_rev - 1, 2 * n_rev - 1, 3 * n_rev - 1]           # orders 1, 2, 3 among the k / n_rev bins
-    for name, c in zip(("y", "z"), chans):
-        a = np.abs(E.coefficients(c)[rows])
+    for name, X in zip(("y", "z"), spec.components):       # each probe's order components (the projection once)
+        a = np.abs(X[rows])
         f[f"lat_{name}_2x"] = _ratio(a[1], a[0]) if keep[2] else 0.0
         f[f"lat_{name}_3x"] = _ratio(a[2], a[0]) if keep[3] else 0.0
     return f, spec
 
 
-def _orbit(y, z, theta, spec, cfg: FeatureConfig) -> dict:
+def _orbit(y, z, theta, spec, E: OrderBasis, cfg: FeatureConfig) -> dict:
     """Whirl of the orbit ``y + j z`` (rotor frame: forward = the sense of rotation; the whirl features count the
     forward part only), each order over the whole 1X, ``sqrt(|Q+1|^2 + |Q-1|^2)``, which a window that gets a
     decision has (``min_1x_share``) whichever way it whirls; 2X and 3X count only above the noise floor
     (``order_snr_min``), else 0."""
-    fwd, bwd = whirl_components(y, z, theta, (1, 2, 3))
+    fwd, bwd = whirl_components(y, z, theta, (1, 2, 3), E)
     F, B = np.abs(fwd), np.abs(bwd)
     r1 = float(math.hypot(F[0], B[0]))
     out = {"lat_1x_backward": _ratio(B[0], r1)}
@@ -282,22 +282,21 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     if t is not None:
         norm["torsional"] = _normalise(t)
     t_status = "absent" if t is None else (
-        "flat" if not np.any(norm["torsional"]) or float(np.std(t)) < cfg.torsional_floor_rad else "ok")
+        "flat" if not np.any(norm["torsional"]) or moments.std(t) < cfg.torsional_floor_rad else "ok")
     opts = dict(hht_options or {})
     hi = min(cfg.max_order, 0.4 * fs / f_rot)
     E = OrderBasis(theta, n_rev, int(np.floor(hi * n_rev + 1e-9)))
     lat = [y] + ([z] if z is not None else [])
-    hhts = {"lateral_y": hht(norm["lateral_y"], fs, **opts)}
-    if z is not None:
-        hhts["lateral_z"] = hht(norm["lateral_z"], fs, **opts)
     names = ["lateral_y"] + (["lateral_z"] if z is not None else [])
+    with_t = names + (["torsional"] if t_status == "ok" else [])
+    hhts = dict(zip(with_t, hht_many([norm[k] for k in with_t], fs, **opts)))       # one Hilbert pass for all
     feats: dict = {"f_rot_hz": f_rot, "fs_hz": fs, "n_rev": float(n_rev), "max_order": hi,
                    "channels": ",".join(names + (["torsional"] if t_status == "ok" else [])),
                    "torsional_status": t_status}
     lat_f, lat_spec = _lateral_orders(lat, theta, n_rev, hi, E, cfg)
     feats.update(lat_f)
     if z is not None:
-        feats.update(_orbit(y, z, theta, lat_spec, cfg))
+        feats.update(_orbit(y, z, theta, lat_spec, E, cfg))
     # HHT lateral features (normalised channels: the 1X energy per sample is sum |A1|^2 / 2 / n_chan)
     e1x = feats["lat_1x_share"]
     b = bursts([hhts[k] for k in names], f_rot, fs, theta, e1x * len(names), cfg)
@@ -309,7 +308,6 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     feats["if1x_fluct"] = float(np.nanmax([feats.get("if1x_fluct_y", math.nan), feats.get("if1x_fluct_z", math.nan)])) \
         if np.isfinite([feats.get("if1x_fluct_y", math.nan), feats.get("if1x_fluct_z", math.nan)]).any() else math.nan
     if t_status == "ok":
-        hhts["torsional"] = hht(norm["torsional"], fs, **opts)
         tf, tn = _torsional_orders(t, theta, fs, f_rot, n_rev, hi, E, torsional_hz, cfg)
         feats.update(tf)
         feats.update(tn_features(hhts["torsional"], fs, f_rot, tn, float(n_rev), cfg))

@@ -13,27 +13,29 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.ndimage import uniform_filter1d
 
 from .feature_config import FeatureConfig
+from .hht import moments
+from .hht._hhs_bins import band_energy
 
 __all__ = ["tn_features", "if_fluct", "bursts"]
 
 
 def _moving_average(x: np.ndarray, m: int) -> np.ndarray:
+    """Mean of the ``m`` samples ``x[i - m // 2 .. i - m // 2 + m - 1]`` at each i, the ends extended by their
+    end samples (``np.pad``'s "edge"): scipy's running-sum ``uniform_filter1d``."""
     if m <= 1:
         return x
-    k = np.ones(m) / m
-    pad = m // 2
-    xp = np.concatenate((np.full(pad, x[0]), x, np.full(m - 1 - pad, x[-1])))      # np.pad's "edge"
-    return np.convolve(xp, k, mode="valid")
+    return uniform_filter1d(x, m, mode="nearest")
 
 
 def _band_energy(r, lo: float, hi: float) -> np.ndarray:
     """Instantaneous energy a^2 summed over the IMF samples with IF in [lo, hi] (per sample)."""
-    if r.n_imf == 0:
-        return np.zeros(r.signal.size)
-    m = (r.frequency >= lo) & (r.frequency <= hi)
-    return np.sum(np.where(m, r.amplitude ** 2, 0.0), axis=0)
+    out = np.zeros(r.signal.size)
+    if r.n_imf:
+        band_energy(r.amplitude, r.frequency, float(lo), float(hi), out)       # compiled, in one pass
+    return out
 
 
 def tn_features(r, fs: float, f_rot: float, tn: float, n_rev: float, cfg: FeatureConfig) -> dict:
@@ -51,11 +53,11 @@ def tn_features(r, fs: float, f_rot: float, tn: float, n_rev: float, cfg: Featur
     out["tors_tn_share"] = float(e[m].sum() / total)
     env = _moving_average(np.sqrt(e), max(1, int(round(fs / tn))))
     ei = env[m]
-    mean = float(ei.mean())
+    mean = moments.mean(ei)
     if mean <= 0:
         return out
-    out["tors_tn_mod_depth"] = float(math.sqrt(2.0) * ei.std() / mean)
-    spec = np.abs(np.fft.rfft(env - env.mean())) ** 2
+    out["tors_tn_mod_depth"] = float(math.sqrt(2.0) * moments.std(ei) / mean)
+    spec = np.abs(np.fft.rfft(env - moments.mean(env))) ** 2
     n = env.size
     bins = np.arange(spec.size)
     orders = bins * (fs / n) / f_rot
@@ -101,7 +103,7 @@ def if_fluct(r, f_rot: float, theta: np.ndarray, cfg: FeatureConfig) -> float:
     if ok.sum() < 2:
         return math.nan
     prof = sf[ok] / sw[ok]
-    return float(np.std(prof) / f_rot)
+    return float(moments.std(prof) / f_rot)
 
 
 def bursts(hhts: list, f_rot: float, fs: float, theta: np.ndarray, e1x: float, cfg: FeatureConfig) -> dict:
@@ -114,14 +116,15 @@ def bursts(hhts: list, f_rot: float, fs: float, theta: np.ndarray, e1x: float, c
     m = hhts[0].interior
     if not (e1x > 0) or not np.any(m):
         return {k: (math.nan if k != "burst_angles_deg" else []) for k in out}
-    med = float(np.median(e[hhts[0].interior_index]))
+    med = moments.median(e[hhts[0].interior_index])
     thr = max(cfg.burst_factor * med, cfg.burst_min_level * e1x)
     above = (e > thr) & m
     if not np.any(above):
         return out
     idx = np.flatnonzero(above)
     gap = max(1, int(round(cfg.burst_merge_deg / 360.0 * spr)))
-    segs = np.split(idx, np.flatnonzero(np.diff(idx) > gap) + 1)
+    cut = [0, *(np.flatnonzero(np.diff(idx) > gap) + 1).tolist(), idx.size]
+    segs = [idx[a:b] for a, b in zip(cut[:-1], cut[1:])]          # the runs of samples above the threshold
     peaks = [int(s[np.argmax(e[s])]) for s in segs]
     angles = [float(np.mod(np.rad2deg(theta[p]), 360.0)) for p in peaks]
     n_rev_int = float(m.sum()) / spr

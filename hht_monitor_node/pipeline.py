@@ -66,6 +66,7 @@ from .angle_unwrap import step_median, unwrap_in_place
 from .arrays import arrays_to_chunks
 from .detector import Detector, DetectorConfig, InvalidWindow
 from .features import compute_features
+from .hht import moments
 from .window_result import PipelineEvent, WindowResult
 
 __all__ = ["MonitorPipeline", "WindowResult", "PipelineEvent", "arrays_to_chunks", "run_arrays",
@@ -420,7 +421,7 @@ class MonitorPipeline:
             self._event("error", w.first, w.n, f"window {w.k}: {exc}", window=w.k)
             self._event("window_discarded", w.first, w.n, f"window {w.k} discarded: error", window=w.k)
             return
-        var_y = float(np.var(col["lateral_y"]))     # the HHT ran on the normalised channel
+        var_y = moments.var(col["lateral_y"])     # the HHT ran on the normalised channel
         orders, zones = self._orders_and_zones(angle, col, f_rot, probes)
         events, self._pending_events = self._pending_events, []
         self.n_results += 1

@@ -31,14 +31,8 @@ import numpy as np
 
 from msgs_util.errors import fail
 
-from .orders import (
-    CHANNEL_NAMES,
-    DEFAULT_ORDERS,
-    OrderTrack,
-    order_label,
-    unwrap_angle_deg,
-    wrap_phase_deg,
-)
+from .order_tracking import OrderTrack
+from .orders import CHANNEL_NAMES, DEFAULT_ORDERS, order_label, unwrap_angle_deg, wrap_phase_deg
 from .vold_kalman import DEFAULT_BANDWIDTH_FACTOR, DEFAULT_MIN_BANDWIDTH_HZ, non_synchronous, track_orders_vk
 from .zones import ZoneLimits, zone_track
 

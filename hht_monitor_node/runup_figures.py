@@ -20,15 +20,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import FuncFormatter  # noqa: E402
 
 from .figures import save_figure, scaled_unit  # noqa: E402
-from .orders import (  # noqa: E402
-    CHANNEL_NAMES,
-    OrderTrack,
-    hz_spectra,
-    order_label,
-    order_spectra,
-    unwrap_angle_deg,
-    wrap_phase_deg,
-)
+from .order_tracking import OrderTrack, hz_spectra, order_spectra  # noqa: E402
+from .orders import CHANNEL_NAMES, order_label, unwrap_angle_deg, wrap_phase_deg  # noqa: E402
 
 __all__ = ["ORDER_STYLES", "order_style", "bode_figure", "polar_figure", "waterfall_figure", "centreline_figure",
            "zone_figure", "hhs_time_figure", "runup_figures"]

@@ -50,6 +50,7 @@ import numpy as np
 from numba import types as nt
 from scipy.ndimage import uniform_filter1d
 
+from .hht import moments
 from .hht.hilbert import amplitude_phase_frequency
 from .orders import OrderBasis, OrderSpectrum, order_spectrum, phasors, remove_orders
 
@@ -127,15 +128,17 @@ def _decays(falling, m, min_len, fs, ph, la, a, out):
 
 
 def ring_down(torsional, fs: float, f_rot: float, theta, *, min_order: float = MIN_ORDER, n_rev: int = 4,
-              phasor_rows: np.ndarray | None = None) -> tuple[float, float, float, int]:
+              phasor_rows: np.ndarray | None = None, components: np.ndarray | None = None
+              ) -> tuple[float, float, float, int]:
     """``(frequency_hz, damping_ratio, agreement, decays)`` from the free decays of the torsional
     signal above ``min_order`` (see the module notes); ``(nan, nan, 0, 0)`` if there is none.
-    ``phasor_rows``: :func:`~hht_monitor_node.orders.phasors` of ``theta`` if already computed."""
+    ``phasor_rows``: :func:`~hht_monitor_node.orders.phasors` of ``theta`` if already computed (or its
+    :class:`OrderBasis`, and then ``components``: its coefficients of ``torsional`` if already computed)."""
     x = np.asarray(torsional, dtype=np.float64)
     n_low = int(math.ceil(min_order * n_rev)) - 1
     if isinstance(phasor_rows, OrderBasis) and phasor_rows.n_bins >= n_low:
-        c = x - float(np.mean(x))
-        a = phasor_rows.coefficients(c)[:n_low]
+        c = x - moments.mean(x)
+        a = (phasor_rows.coefficients(c) if components is None or len(components) < n_low else components)[:n_low]
         if phasor_rows.uniform:                            # the orders are DFT bins: their sum by one FFT
             spec = np.zeros(c.size // 2 + 1, dtype=np.complex128)
             spec[1:n_low + 1] = a * (0.5 * c.size)
@@ -144,7 +147,7 @@ def ring_down(torsional, fs: float, f_rot: float, theta, *, min_order: float = M
             E = phasors(theta, n_low, n_rev)
             r = c - np.real(a @ np.conj(E))               # the low orders are orthogonal over whole revolutions
     elif phasor_rows is not None and phasor_rows.shape[0] >= n_low:
-        c = x - float(np.mean(x))
+        c = x - moments.mean(x)
         E = phasor_rows[:n_low]
         a = (2.0 / c.size) * (E @ c)
         r = c - np.real(a @ np.conj(E))
@@ -157,7 +160,10 @@ def ring_down(torsional, fs: float, f_rot: float, theta, *, min_order: float = M
     amp, ph, _ = amplitude_phase_frequency(r[None, :], fs, pad="none")
     a, ph = amp[0], ph[0]
     la = np.log(np.maximum(uniform_filter1d(a, max(3, int(spr / 8))), 1e-300))
-    falling = np.gradient(la) < 0
+    g = np.empty_like(la)                             # np.gradient(la): central differences, one-sided at the ends
+    g[1:-1] = (la[2:] - la[:-2]) / 2.0
+    g[0], g[-1] = la[1] - la[0], la[-1] - la[-2]
+    falling = g < 0
     m = int(0.1 * n)                                  # keep clear of the window ends (Hilbert end effects)
     out = np.empty((3, n // 2 + 1))
     k = _decays(falling, m, spr / 8, fs, ph, la, a, out)
@@ -167,7 +173,7 @@ def ring_down(torsional, fs: float, f_rot: float, theta, *, min_order: float = M
     o = np.argsort(f)
     k = o[int(np.searchsorted(np.cumsum(w[o]) / w.sum(), 0.5))]
     near = np.abs(f / f[k] - 1.0) < 0.05
-    return float(f[k]), float(np.median(d[near])), float(w[near].sum() / w.sum()), int(f.size)
+    return float(f[k]), moments.median(d[near]), float(w[near].sum() / w.sum()), int(f.size)
 
 
 def order_peak(spec: OrderSpectrum, f_rot: float, *, min_order: float = MIN_ORDER,
@@ -203,8 +209,9 @@ def estimate_torsional_frequency(torsional, fs: float, f_rot: float, theta, *, n
     hi = min(40.0, 0.4 * fs / f_rot) if max_order is None else float(max_order)
     spec = spectrum if spectrum is not None else order_spectrum(torsional, theta, n_rev, hi)
     fo = order_peak(spec, f_rot, min_order=min_order, max_order=hi)
+    comps = spectrum.components[0] if spectrum is not None and len(spectrum.components) == 1 else None
     fr, zeta, agree, nd = ring_down(torsional, fs, f_rot, theta, min_order=min_order, n_rev=n_rev,
-                                    phasor_rows=phasor_rows)
+                                    phasor_rows=phasor_rows, components=comps)
     high = spec.excess(spec.band(min_order, hi))
     if math.isfinite(fr) and agree >= min_agreement and fr <= hi * f_rot and (
             not math.isfinite(fo) or abs(fr - fo) <= f_rot):

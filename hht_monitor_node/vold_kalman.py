@@ -1,6 +1,6 @@
 """Order tracking through a speed change with the Vold-Kalman filter (second generation).
 
-The block tracker (:func:`hht_monitor_node.orders.track_orders`) projects a few revolutions onto
+The block tracker (:func:`hht_monitor_node.order_tracking.track_orders`) projects a few revolutions onto
 e^(-ik theta): anything else in the block (the free vibration of a mode after a critical
 speed, at its own fixed frequency) leaks into every order, and a short block cannot separate
 a fixed frequency from an order sweeping past it. The Vold-Kalman filter (Vold & Leuridan
@@ -44,7 +44,8 @@ from scipy.signal import decimate
 
 from msgs_util.errors import fail
 
-from .orders import OrderTrack, unwrap_angle_deg
+from .order_tracking import OrderTrack
+from .orders import unwrap_angle_deg
 
 __all__ = ["VKTrack", "vk_weight", "vk_gain", "vold_kalman", "track_orders_vk", "non_synchronous",
            "DEFAULT_BANDWIDTH_FACTOR", "DEFAULT_MIN_BANDWIDTH_HZ"]

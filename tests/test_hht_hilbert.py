@@ -175,3 +175,42 @@ def test_interior_mask():
 def test_bad_input_names_the_argument(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e-150, 1e-6, 1.0, 1e150, 1e200])
+def test_the_amplitude_is_the_modulus_at_every_scale(scale):
+    """The amplitude of ``re + j im`` is its modulus to one rounding at any magnitude: where the squares
+    would underflow (1e-200) or overflow (1e200) too (``numpy.abs`` of the complex number, i.e. ``hypot``,
+    is the independent reference); zero, inf and nan pass through as the modulus has them."""
+    from hht_monitor_node.hht._analytic import polar
+    rng = np.random.default_rng(11)
+    re, im = scale * rng.standard_normal((2, 300)), scale * rng.standard_normal((2, 300))
+    re[0, :3], im[0, :3] = (0.0, np.inf, np.nan), (0.0, 1.0, 1.0)
+    amp, ph, f = (np.empty_like(re) for _ in range(3))
+    polar(re, im, 1.0, amp, ph, f)
+    want = np.abs(re + 1j * im)
+    assert amp[0, 0] == 0.0 and amp[0, 1] == np.inf and np.isnan(amp[0, 2])
+    np.testing.assert_allclose(amp[:, 3:], want[:, 3:], rtol=3e-16, atol=0)
+    assert np.all(np.isfinite(amp[:, 3:])) and np.all(amp[:, 3:] > 0)
+
+
+def test_a_window_of_channels_in_one_pass():
+    """``hht_many`` (the monitor's channels through one Hilbert pass): each channel's IF is its known tone
+    (1X = 14.64 Hz, 95.5 Hz) over the interior, a flat channel has no IMF, and every array is that
+    channel's own ``hht`` (the Hilbert rows are independent); channels of two lengths are refused."""
+    from hht_monitor_node.hht import hht_many
+    x1 = np.cos(2 * np.pi * 14.64 * T)
+    x2 = 0.5 * np.sin(2 * np.pi * 95.5 * T + 0.3)
+    flat = np.full(N, 2.0)
+    rs = hht_many([x1, flat, x2], FS)
+    assert [r.n_imf for r in rs][1] == 0 and rs[0].n_imf >= 1 and rs[2].n_imf >= 1
+    m = interior_mask(N)
+    for r, f in ((rs[0], 14.64), (rs[2], 95.5)):
+        k = int(np.argmax(r.energy))
+        assert np.abs(r.frequency[k, m] - f).max() < 0.01 * f
+    for r, x in zip(rs, (x1, flat, x2)):
+        one = hht(x, FS)
+        for name in ("imfs", "residue", "amplitude", "phase", "frequency", "interior"):
+            np.testing.assert_array_equal(getattr(r, name), getattr(one, name))
+    with pytest.raises(ValueError, match="one length"):
+        hht_many([x1, x1[:-1]], FS)

@@ -55,6 +55,30 @@ def test_hhs_time_bins_and_out_of_range_samples():
     assert hs.energy.sum() == pytest.approx(5.0)
 
 
+@pytest.mark.parametrize("time_bin, f_min, masked", [(1, 0.0, False), (3, 12.5, True), (7, 0.0, True)])
+def test_hhs_cells_are_sums_of_their_samples_energy(time_bin, f_min, masked):
+    """Each cell is the sum of a^2 / 2 over its samples (an independent accumulation, ``np.add.at`` over the
+    samples in row-major order: the same sums to the bit), samples with a negative, NaN, infinite or
+    out-of-range IF left out, masked ones counted as 0."""
+    rng = np.random.default_rng(time_bin)
+    k, n, n_freq, f_max = 5, 301, 40, 500.0
+    a = rng.random((k, n)) * 3.0
+    f = rng.uniform(-50.0, 560.0, (k, n))
+    f[0, :7] = [np.nan, np.inf, -np.inf, f_min, f_max, -0.0, np.nextafter(f_max, 0.0)]
+    mask = rng.random(n) < 0.8 if masked else None
+    hs = hilbert_spectrum(a, f, 1000.0, f_max=f_max, n_freq=n_freq, time_bin=time_bin, mask=mask, f_min=f_min)
+    want = np.zeros((-(-n // time_bin), n_freq))
+    for r in range(k):
+        for i in range(n):
+            with np.errstate(invalid="ignore"):
+                b = np.floor((f[r, i] - f_min) / (f_max - f_min) * n_freq)
+            if np.isfinite(b) and 0 <= b < n_freq and f[r, i] >= 0.0:
+                e = 0.5 * a[r, i] * a[r, i] * (1.0 if mask is None or mask[i] else 0.0)
+                np.add.at(want, (i // time_bin, int(b)), e)
+    np.testing.assert_array_equal(hs.energy, want)
+    assert want.sum() > 0
+
+
 def test_hhs_total_energy_matches_the_imf_energy():
     x = np.sin(2 * np.pi * 95.5 * T) + 0.5 * np.cos(2 * np.pi * FR * T) + 0.2 * np.sin(2 * np.pi * 400 * T)
     r = hht(x, FS)
@@ -127,3 +151,19 @@ def test_order_labels():
 def test_bad_input_names_the_argument(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+def test_the_band_energy_of_each_sample():
+    """The energy a^2 of the IMF samples whose IF lies in a band, per sample (the burst and ring-band features'
+    input): the masked sum over the IMFs as numpy writes it, to the bit; a NaN IF is in no band."""
+    from hht_monitor_node.hht._hhs_bins import band_energy
+    rng = np.random.default_rng(4)
+    a, f = rng.random((6, 500)) * 2.0, rng.uniform(0.0, 300.0, (6, 500))
+    f[2, ::7] = np.nan
+    f[1, 3], f[4, 5] = 40.0, 120.0                   # on the band's edges: inside
+    out = np.zeros(500)
+    band_energy(a, f, 40.0, 120.0, out)
+    with np.errstate(invalid="ignore"):
+        want = np.sum(np.where((f >= 40.0) & (f <= 120.0), a ** 2, 0.0), axis=0)
+    np.testing.assert_array_equal(out, want)
+    assert out[3] >= a[1, 3] ** 2 and out[5] >= a[4, 5] ** 2

@@ -70,3 +70,35 @@ def test_the_fault_json_orders_are_the_features_numbers():
             pytest.approx(f["lat_y_2x"], rel=1e-12)
         assert o["lateral_z"]["3X"]["amplitude"] / o["lateral_z"]["1X"]["amplitude"] == \
             pytest.approx(f["lat_z_3x"], rel=1e-12)
+
+
+@pytest.mark.parametrize("uniform", [True, False])
+def test_whirl_components_are_the_projection_of_the_orbit(uniform):
+    """Forward / backward whirl ``(1 / N) sum q exp(-+j k theta)`` of a known orbit: an independent sum over the
+    samples, and the closed form (a forward 1X of 1, a forward 2X of 0.2, a backward 3X of 0.05). On one sample
+    per degree with the window's OrderBasis the orders are FFT bins; off that grid, or for an order that is no
+    multiple of 1 / n_rev, the projection itself."""
+    from hht_monitor_node.orders import OrderBasis, whirl_components
+    rng = np.random.default_rng(5)
+    if uniform:
+        th = 2 * np.pi * 4 * np.arange(1440) / 1440
+    else:
+        th = np.cumsum(np.r_[0.0, 2 * np.pi / 360 * (0.8 + 0.4 * rng.random(1439))])
+    q = np.exp(1j * th) + 0.2 * np.exp(2j * th) + 0.05 * np.exp(-3j * th) + 0.01 * (
+        rng.standard_normal(th.size) + 1j * rng.standard_normal(th.size))
+    y, z = q.real + 3.0, q.imag - 1.0
+    basis = OrderBasis(th, 4, 160)
+    assert basis.uniform is uniform
+    c = (y - y.mean()) + 1j * (z - z.mean())
+    orders = (1.0, 2.0, 3.0, 1.3)
+    fwd, bwd = whirl_components(y, z, th, orders, basis)
+    want_f = [np.sum(c * np.exp(-1j * k * th)) / th.size for k in orders]
+    want_b = [np.sum(c * np.exp(1j * k * th)) / th.size for k in orders]
+    np.testing.assert_allclose(fwd, want_f, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(bwd, want_b, rtol=0, atol=1e-13)
+    f3, b3 = whirl_components(y, z, th, orders[:3], basis)        # all FFT bins on the uniform grid
+    np.testing.assert_allclose(f3, want_f[:3], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(b3, want_b[:3], rtol=0, atol=1e-13)
+    if uniform:                                                   # whole revolutions: the closed form
+        np.testing.assert_allclose(np.abs(f3), [1.0, 0.2, 0.0], atol=2e-3)
+        np.testing.assert_allclose(np.abs(b3), [0.0, 0.0, 0.05], atol=2e-3)

@@ -16,7 +16,8 @@ import math
 import numpy as np
 import pytest
 
-from hht_monitor_node.orders import track_orders, window_orders, wrap_phase_deg
+from hht_monitor_node.order_tracking import track_orders
+from hht_monitor_node.orders import window_orders, wrap_phase_deg
 from hht_monitor_node.vold_kalman import non_synchronous, track_orders_vk, vk_gain
 from hht_monitor_node.zones import ZoneLimits, assess, limits_from_params, zone_status, zone_track
 from rotor_sim_node.model.assembly import V, W, assemble

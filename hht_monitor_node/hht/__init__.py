@@ -31,7 +31,7 @@ from .spectrum import (
                       order_label,
                       spectral_peaks,
 )
-from .transform import HHTResult, hht, warmup
+from .transform import HHTResult, hht, hht_many, warmup
 
 __all__ = [
     "emd", "METHODS", "SPLINE_KINDS", "DEFAULT_S_NUMBER", "DEFAULT_MAX_SIFTS",
@@ -39,5 +39,5 @@ __all__ = [
     "interior_mask", "PAD_MODES", "DEFAULT_EDGE_FRACTION",
     "HilbertSpectrum", "hilbert_spectrum", "marginal_spectrum", "fft_spectrum", "fft_window_for", "order_label",
     "Peak", "spectral_peaks", "find_orders", "DEFAULT_ORDERS",
-    "HHTResult", "hht", "warmup",
+    "HHTResult", "hht", "hht_many", "warmup",
 ]

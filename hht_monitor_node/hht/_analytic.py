@@ -8,7 +8,8 @@
 - :func:`quadrature`: on the ``rfft`` of a row, the spectrum of its Hilbert transform
   (-j on the positive frequencies, 0 at DC and Nyquist), in place: ``irfft`` of it is
   the imaginary part of ``scipy.signal.hilbert``'s analytic signal.
-- :func:`polar`: amplitude ``hypot``, phase ``atan2`` unwrapped as ``numpy.unwrap``
+- :func:`polar`: amplitude ``sqrt(re^2 + im^2)`` (``hypot`` where the squares would over- or
+  underflow), phase ``atan2`` unwrapped as ``numpy.unwrap``
   does (the same wrapped differences, corrections summed left to right), IF as
   ``numpy.gradient`` of the phase (central differences, one-sided at the ends) times
   ``fs / 2 pi``, in one pass per row.
@@ -99,6 +100,16 @@ def quadrature(spec, n):
             spec[r, h - 1] = 0.0
 
 
+@nb.njit(f8(f8, f8), cache=True, fastmath=False)
+def _modulus(x, y):
+    """``|x + j y|``: ``sqrt(x^2 + y^2)`` (within one rounding of ``hypot``, a quarter of its time) where the
+    squares neither overflow nor lose digits to underflow, else ``hypot``."""
+    s = x * x + y * y
+    if 1e-290 < s < 1e290:
+        return math.sqrt(s)
+    return math.hypot(x, y)
+
+
 @nb.njit(nt.void(A2, A2, f8, F2, F2, F2), cache=True, fastmath=False)
 def polar(re, im, c, amp, phase, freq):
     """Amplitude, unwrapped phase (rad) and ``c`` x d phase / d sample of ``re + j im`` (rows)."""
@@ -106,11 +117,11 @@ def polar(re, im, c, amp, phase, freq):
     for r in range(k):
         prev = math.atan2(im[r, 0], re[r, 0])
         phase[r, 0] = prev
-        amp[r, 0] = math.hypot(re[r, 0], im[r, 0])
+        amp[r, 0] = _modulus(re[r, 0], im[r, 0])
         cum = 0.0
         for i in range(1, n):
             a = math.atan2(im[r, i], re[r, i])
-            amp[r, i] = math.hypot(re[r, i], im[r, i])
+            amp[r, i] = _modulus(re[r, i], im[r, i])
             dd = a - prev
             if not abs(dd) < _PI:
                 mod = np.fmod(dd + _PI, _TWO_PI)     # numpy's mod: the sign of the divisor

@@ -39,6 +39,7 @@ from __future__ import annotations
 import numpy as np
 from PyEMD import CEEMDAN, EEMD, EMD
 
+from . import moments
 from ._checks import check_positive_int, check_signal
 from ._sift import sift_emd
 from ._spline import cubic_not_a_knot
@@ -171,8 +172,8 @@ def emd(signal, *, method: str = "emd", max_imf: int = -1, spline_kind: str = "c
             raise ValueError(f"{name} = {v!r} is invalid: allowed a finite number > 0")
 
     n = x.size
-    centre = float(x.mean())
-    scale = float(np.std(x - centre))
+    centre = moments.mean(x)
+    scale = moments.std(x - centre)
     if n < 4 or scale <= 1e-12 * max(1.0, abs(centre)):
         return np.zeros((0, n)), x.copy()      # nothing oscillates: all residue
     s = (x - centre) / scale

@@ -25,6 +25,7 @@ import numpy as np
 from scipy.signal import get_window
 
 from ._checks import check_positive_int, check_rate, check_signal
+from ._hhs_bins import bin_energy
 
 __all__ = ["HilbertSpectrum", "hilbert_spectrum", "marginal_spectrum", "fft_spectrum", "fft_window_for",
            "order_label", "Peak", "spectral_peaks", "find_orders", "DEFAULT_ORDERS"]
@@ -92,18 +93,11 @@ def hilbert_spectrum(amplitude, frequency, fs: float, *, f_max: float | None = N
     n = a.shape[1]
     n_t = max(1, -(-n // time_bin))
     edges = np.linspace(float(f_min), f_max, n_freq + 1)
-    e = 0.5 * a * a
-    if mask is not None:
-        m = np.asarray(mask, dtype=bool)
-        if m.shape != (n,):
-            raise ValueError(f"mask has shape {m.shape}: allowed ({n},)")
-        e = e * m
-    with np.errstate(invalid="ignore"):
-        fb = np.floor((f - f_min) / (f_max - f_min) * n_freq)
-    tb = np.broadcast_to(np.arange(n) // time_bin, f.shape)
-    ok = np.isfinite(fb) & (fb >= 0) & (fb < n_freq) & (f >= 0.0)
-    cell = tb[ok] * n_freq + fb[ok].astype(np.int64)          # row-major: summed in np.add.at's order
-    energy = np.bincount(cell, weights=e[ok], minlength=n_t * n_freq).reshape(n_t, n_freq)
+    m = np.ones(n, dtype=bool) if mask is None else np.ascontiguousarray(mask, dtype=bool)
+    if m.shape != (n,):
+        raise ValueError(f"mask has shape {m.shape}: allowed ({n},)")
+    energy = np.zeros((n_t, n_freq))
+    bin_energy(a, f, float(f_min), float(f_max), n_freq, time_bin, m, mask is not None, energy)
     centres = (np.arange(n_t) * time_bin + 0.5 * (min(time_bin, n) - 1)) / fs
     return HilbertSpectrum(energy=energy, time_s=centres, freq_edges_hz=edges, fs=fs)
 

@@ -17,7 +17,7 @@ from .emd import DEFAULT_MAX_SIFTS, DEFAULT_S_NUMBER, emd
 from .hilbert import amplitude_phase_frequency, interior_mask
 from .spectrum import HilbertSpectrum, hilbert_spectrum
 
-__all__ = ["HHTResult", "hht", "warmup"]
+__all__ = ["HHTResult", "hht", "hht_many", "warmup"]
 
 
 @dataclass(frozen=True)
@@ -65,8 +65,9 @@ class HHTResult:
     @property
     def mean_frequency(self) -> np.ndarray:
         """Energy-weighted mean IF of each IMF over the interior, Hz: sum a^2 f / sum a^2."""
-        w = self.amplitude[:, self.interior] ** 2
-        f = self.frequency[:, self.interior]
+        m = self.interior_index                 # a slice (a view, no copy) when the interior is one run
+        w = self.amplitude[:, m] ** 2
+        f = self.frequency[:, m]
         den = w.sum(axis=1)
         with np.errstate(invalid="ignore", divide="ignore"):
             out = (w * f).sum(axis=1) / den
@@ -89,18 +90,36 @@ def hht(signal, fs: float, *, method: str = "emd", pad: str = "mirror", edge: in
     ``pad`` is the end treatment of :func:`~hht_monitor_node.hht.hilbert.analytic_signal`
     and ``edge`` the margin (samples) of the interior mask (default 10 % of the window).
     """
-    x = check_signal(signal, "signal")
+    return hht_many([signal], fs, method=method, pad=pad, edge=edge, max_imf=max_imf, spline_kind=spline_kind,
+                    s_number=s_number, max_sifts=max_sifts, fast_spline=fast_spline, trials=trials,
+                    noise_width=noise_width, epsilon=epsilon, seed=seed, mask_freqs=mask_freqs)[0]
+
+
+def hht_many(signals, fs: float, *, pad: str = "mirror", edge: int | None = None, **emd_options) -> list[HHTResult]:
+    """:func:`hht` of each of ``signals`` (e.g. a window's channels, of one length), the IMFs of all of them
+    through the Hilbert stage in one pass (its rows are independent: the same numbers as one call each)."""
+    xs = [check_signal(x, "signal") for x in signals]
     fs = check_rate(fs, "fs")
-    imfs, residue = emd(x, method=method, max_imf=max_imf, spline_kind=spline_kind, s_number=s_number,
-                        max_sifts=max_sifts, fast_spline=fast_spline, trials=trials,
-                        noise_width=noise_width, epsilon=epsilon, seed=seed, mask_freqs=mask_freqs)
-    mask = interior_mask(x.size, edge)
-    if imfs.shape[0]:
-        amp, ph, freq = amplitude_phase_frequency(imfs, fs, pad=pad)
+    if len({x.size for x in xs}) > 1:
+        raise ValueError(f"signals have lengths {[x.size for x in xs]}: allowed signals of one length")
+    dec = [emd(x, **emd_options) for x in xs]
+    out = []
+    if not xs:
+        return out
+    n = xs[0].size
+    mask = interior_mask(n, edge)
+    counts = [imfs.shape[0] for imfs, _ in dec]
+    if sum(counts):
+        amp, ph, freq = amplitude_phase_frequency(np.concatenate([imfs for imfs, _ in dec]), fs, pad=pad)
     else:
-        amp = ph = freq = np.zeros((0, x.size))
-    return HHTResult(signal=x, fs=fs, imfs=imfs, residue=residue, amplitude=amp, phase=ph,
-                     frequency=freq, interior=mask)
+        amp = ph = freq = np.zeros((0, n))
+    start = 0
+    for x, (imfs, residue), k in zip(xs, dec, counts):
+        rows = slice(start, start + k)
+        start += k
+        out.append(HHTResult(signal=x, fs=fs, imfs=imfs, residue=residue, amplitude=amp[rows], phase=ph[rows],
+                             frequency=freq[rows], interior=mask))
+    return out
 
 
 def warmup() -> None:
