@@ -73,6 +73,8 @@ def test_bad_config_file(argv, needles, files, capsys):
     (["bench-mcap", "--seconds", "0"], ["--seconds", "'0'", ">= 1"]),
     (["bench-offline", "--repeats", "0"], ["--repeats", "'0'", "from 1 to"]),
     (["bench-offline", "--seconds", "nan"], ["--seconds", "'nan'", "finite"]),
+    (["bench-fleet", "--rotors", "4", "--processes", "5"], ["--processes = 5", "[1, 4]", "one process per rotor"]),
+    (["bench-fleet", "--processes", "0"], ["--processes = 0", "[1, 10]"]),
     (["evaluate", "--windows", "0"], ["--windows", "'0'", "from 1 to 100"]),
     (["evaluate", "--workers", "x"], ["--workers", "'x'"]),
     (["analyze", str(ROOT / "bags" / "paper_rub.mcap"), "--workers", "0", "--out-dir", "an"],

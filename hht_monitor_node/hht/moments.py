@@ -9,7 +9,7 @@ samples divided by their count; the variance as that mean of the squared deviati
 the standard deviation as its square root; the median as the mean of the middle one or two values that
 ``np.partition`` puts in place (NaN if the largest value, also put in place, is NaN). For a 1-D float64 array these functions make the same calls
 in the same order, so the results are identical (tests/test_moments.py checks it against numpy), in
-about a third of the time: a window's features take some thirty of them, and numpy 2.4 spends
+about a third of the time: a window takes some forty of them, and numpy 2.4 spends
 5-10 us of interpreter time on each. Any other input (another dtype, several dimensions, no samples)
 goes to numpy itself.
 """
