@@ -14,7 +14,9 @@ monitor window (order tracking through a run-up, on the same projection: :mod:`.
 ``X_k = (2 / N) sum_n (x_n - mean) exp(-j k theta_n)``, so that ``x ~ |X_k| cos(k theta + arg X_k)``.
 Over whole revolutions the orders k / n_rev are orthogonal, so the power of bin k is exact for a
 signal periodic in the shaft angle and white noise spreads evenly over all bins; on a uniform grid
-(one sample per degree) the bins are those of one FFT. With four revolutions the bins are quarter
+(one sample per degree) the bins are those of one real FFT, and the features take each channel's
+components from it once (:attr:`OrderSpectrum.components`; the orbit's whirl from one FFT of
+``y + j z``). With four revolutions the bins are quarter
 orders: a motion that repeats after one revolution (1X, 2X, ...) or after two (1/2X, 3/2X, ... the
 period-2 motion of a rub) has no power at the odd quarter orders (1/4X, 3/4X, 5/4X, ...), which
 therefore measure the noise floor of the window (:attr:`OrderSpectrum.noise`).
@@ -26,8 +28,8 @@ phase on the keyphasor (theta = 0) instead of the window's first sample: so the 
 1X estimate, not a second one from resampled data. At the monitor's one sample per degree it is
 exact and needs no interpolation. A window of a run-up recorded at a fixed sample rate is not
 uniform in angle: through 10 -> 11.8 Hz within one window of four revolutions (sampled at 3 kHz) 1X
-is then within 0.15 %, 2X and 3X within 2.5 %, 1/2X within 9 % (the run-up analysis below resamples
-instead; the resampled projection of the window was within 1e-8 at one sample per degree).
+is then within 0.15 %, 2X and 3X within 2.5 %, 1/2X within 9 % (the run-up analysis,
+:mod:`.order_tracking`, resamples instead; the resampled projection of the window was within 1e-8 at one sample per degree).
 """
 from __future__ import annotations
 
