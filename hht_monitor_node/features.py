@@ -291,7 +291,7 @@ def compute_features(lateral_y, lateral_z, torsional, fs: float, f_rot: float, *
     with_t = names + (["torsional"] if t_status == "ok" else [])
     hhts = dict(zip(with_t, hht_many([norm[k] for k in with_t], fs, **opts)))       # one Hilbert pass for all
     feats: dict = {"f_rot_hz": f_rot, "fs_hz": fs, "n_rev": float(n_rev), "max_order": hi,
-                   "channels": ",".join(names + (["torsional"] if t_status == "ok" else [])),
+                   "channels": ",".join(with_t),
                    "torsional_status": t_status}
     lat_f, lat_spec = _lateral_orders(lat, theta, n_rev, hi, E, cfg)
     feats.update(lat_f)
